@@ -1,0 +1,244 @@
+"""Configuration of the grasp-trial protocol (``../shared/PROTOCOL.md`` v1) and of the simulation numerics.
+
+Every constant of the protocol is a field here with its unit. Configs are frozen dataclasses, validated on
+construction, saved to and loaded from TOML (loading never evaluates anything).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+PROTOCOL_VERSION = 1
+
+
+def _check_range(name: str, value: float, lo: float, hi: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be in [{lo}, {hi}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """The physical set-up of one grasp trial (PROTOCOL.md, sections Gripper, Objects, One trial)."""
+
+    grip_force: float = 15.0
+    """F_grip [N]: bound on each finger's drive force."""
+    mu: float = 0.5
+    """Coulomb friction coefficient of object-finger and object-floor contact."""
+    mass_mode: str = "density"
+    """'density' (500 kg/m^3, clamped to [mass_min, mass_max]) or 'uniform' (U(mass_min, mass_max) per trial)."""
+    density: float = 500.0
+    """Object density [kg/m^3] in 'density' mass mode."""
+    mass_min: float = 0.05
+    """Lower mass bound [kg]."""
+    mass_max: float = 0.5
+    """Upper mass bound [kg]."""
+    difficulties: tuple[float, ...] = ()
+    """If non-empty, trial i uses difficulty difficulties[(i // 4) % len] (the `bench` preset); else the run's d."""
+    shake_amplitude: float = 0.03
+    """A [m]: amplitude of the shake along y."""
+    finger_mass: float = 0.05
+    """Mass of one finger [kg]."""
+    max_slide: float = 0.05
+    """Travel of each finger toward the centre [m]."""
+    close_time: float = 0.25
+    """Time for the finger target to ramp from open to closed [s]."""
+    lift_height: float = 0.15
+    """Lift of the hand after closing [m]."""
+    grasp_margin: float = 0.05
+    """The object's centre of mass must be this much above its rest height to count as lifted [m]."""
+    shake_radius: float = 0.04
+    """After the shake the centre of mass must be within this distance of the pinch centre [m]."""
+    fit_clearance: float = 0.005
+    """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
+    pose_offset: float = 0.01
+    """Half-range of the object's x/y offset from the hand axis [m]."""
+
+    def __post_init__(self) -> None:
+        _check_range("grip_force", self.grip_force, 0.0, 1000.0)
+        _check_range("mu", self.mu, 0.0, 5.0)
+        if self.mass_mode not in ("density", "uniform"):
+            raise ValueError(f"mass_mode must be 'density' or 'uniform', got {self.mass_mode!r}")
+        _check_range("density", self.density, 1.0, 20000.0)
+        _check_range("mass_min", self.mass_min, 1e-4, 100.0)
+        _check_range("mass_max", self.mass_max, self.mass_min, 100.0)
+        for d in self.difficulties:
+            _check_range("difficulties[i]", d, 0.0, 10.0)
+        _check_range("shake_amplitude", self.shake_amplitude, 1e-4, 1.0)
+        _check_range("finger_mass", self.finger_mass, 1e-3, 10.0)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Numerics of the simulation: step, contact model, drive gains. Not part of the protocol."""
+
+    dt: float = 1.0e-3
+    """Integration step [s]."""
+    contact_ke: float = 4.0e3
+    """Normal stiffness of one contact point [N/m] (scaled by the point's area weight)."""
+    contact_kd: float = 8.0
+    """Normal damping of one contact point [N s/m] (scaled by the point's area weight)."""
+    contact_kt: float = 4.0e3
+    """Tangential stick stiffness of one contact point [N/m] (scaled by the point's area weight)."""
+    contact_kt_damp: float = 4.0
+    """Tangential damping of one contact point [N s/m] (scaled by the point's area weight)."""
+    drive_kp: float = 4000.0
+    """Finger position-drive stiffness [N/m] (the force is then clamped to F_grip)."""
+    drive_kd: float = 30.0
+    """Finger position-drive damping [N s/m]."""
+    finger_inertia_scale: float = 1.0
+    """Multiplier on the finger mass seen by the slide integrator (1 = physical)."""
+    angular_damping: float = 0.0
+    """Angular damping passed to Newton's integrator [1/s]."""
+    surface_points: int = 128
+    """Surface samples per object used for contact."""
+
+    def __post_init__(self) -> None:
+        _check_range("dt", self.dt, 1e-5, 5e-3)
+        for name in ("contact_ke", "contact_kd", "contact_kt", "contact_kt_damp", "drive_kp", "drive_kd"):
+            _check_range(name, getattr(self, name), 0.0, 1e9)
+        _check_range("finger_inertia_scale", self.finger_inertia_scale, 0.1, 100.0)
+        if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
+            raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named trial set-up: physics plus which objects and masses it uses."""
+
+    name: str
+    trial: TrialConfig
+    sim: SimConfig = field(default_factory=SimConfig)
+
+
+PRESETS: dict[str, Preset] = {
+    "design": Preset("design", TrialConfig()),
+    "bench": Preset(
+        "bench",
+        TrialConfig(
+            grip_force=30.0,
+            mu=0.8,
+            mass_mode="uniform",
+            mass_min=0.1,
+            mass_max=0.3,
+            difficulties=(0.0, 0.19, 0.38, 0.75),
+        ),
+    ),
+}
+
+
+def get_preset(name: str, **overrides: Any) -> Preset:
+    """The preset called ``name``, with TrialConfig fields replaced by ``overrides`` (e.g. grip_force=1.5)."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PRESETS)}")
+    preset = PRESETS[name]
+    if not overrides:
+        return preset
+    sim_names = {f.name for f in fields(SimConfig)}
+    trial_over = {k: v for k, v in overrides.items() if k not in sim_names}
+    sim_over = {k: v for k, v in overrides.items() if k in sim_names}
+    trial_names = {f.name for f in fields(TrialConfig)}
+    unknown = set(trial_over) - trial_names
+    if unknown:
+        raise ValueError(f"unknown config field(s) {sorted(unknown)}; expected TrialConfig or SimConfig fields")
+    return Preset(
+        preset.name,
+        dataclasses.replace(preset.trial, **trial_over),
+        dataclasses.replace(preset.sim, **sim_over),
+    )
+
+
+def dataclass_to_dict(obj: Any) -> dict[str, Any]:
+    """A TOML-ready dict of a (nested) dataclass: tuples become lists, None values are dropped."""
+    out: dict[str, Any] = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if dataclasses.is_dataclass(v):
+            out[f.name] = dataclass_to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = list(v)
+        elif v is not None:
+            out[f.name] = v
+    return out
+
+
+def dataclass_from_dict(cls: type, data: dict[str, Any], source: str = "config") -> Any:
+    """Build dataclass ``cls`` from ``data``, refusing unknown keys and nesting dataclass fields by type."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a table for {cls.__name__}, got {type(data).__name__}")
+    known = {f.name: f for f in fields(cls)}
+    unknown = set(data) - set(known)
+    if unknown:
+        raise ValueError(f"{source}: unknown key(s) {sorted(unknown)} for {cls.__name__}; expected {sorted(known)}")
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        default = getattr(cls(), name) if _has_defaults(cls) else None
+        if dataclasses.is_dataclass(default):
+            kwargs[name] = dataclass_from_dict(type(default), value, f"{source}.{name}")
+        elif isinstance(default, tuple):
+            kwargs[name] = tuple(value)
+        else:
+            kwargs[name] = value
+    return cls(**kwargs)
+
+
+def _has_defaults(cls: type) -> bool:
+    return all(
+        f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING for f in fields(cls)
+    )
+
+
+def to_toml(data: dict[str, Any]) -> str:
+    """Serialise a dict of scalars, lists and nested dicts (tables) to TOML text."""
+    lines: list[str] = []
+    tables: list[tuple[str, dict[str, Any]]] = []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for name, table in tables:
+        _emit_table(lines, name, table)
+    return "\n".join(lines) + "\n"
+
+
+def _emit_table(lines: list[str], name: str, table: dict[str, Any]) -> None:
+    lines.append("")
+    lines.append(f"[{name}]")
+    sub = []
+    for k, v in table.items():
+        if isinstance(v, dict):
+            sub.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in sub:
+        _emit_table(lines, f"{name}.{k}", v)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file with a clear error naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file {path} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"config file {path} is not valid TOML: {exc}") from exc

@@ -1,0 +1,187 @@
+"""Loading, repairing, normalising and preparing one object for simulation (PROTOCOL.md, "Objects").
+
+A prepared object is centred on its centre of mass and holds what the trials need: surface samples with
+area weights (finger and floor contact), mass and inertia per unit mass, its resting poses with their
+probabilities, and the mesh itself (rendering, learned model, checks).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+log = logging.getLogger(__name__)
+
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
+MAX_POSES = 8
+"""Resting poses kept per object (the most probable ones, renormalised)."""
+
+
+class ObjectError(ValueError):
+    """An object file or mesh that cannot be used; the message names it and the reason."""
+
+
+@dataclass
+class PreparedObject:
+    """One object ready for trials. Frame: origin at the centre of mass, metres."""
+
+    name: str
+    vertices: np.ndarray
+    """Mesh vertices [m], shape [V, 3], float64."""
+    faces: np.ndarray
+    """Triangles, shape [F, 3], int64."""
+    mass: float
+    """Mass in 'density' mode [kg]."""
+    inertia_per_mass: np.ndarray
+    """Inertia about the centre of mass divided by mass [m^2], shape [3, 3], float64."""
+    points: np.ndarray
+    """Surface samples for contact [m], shape [P, 3], float32."""
+    point_weight: np.ndarray
+    """Area of surface per sample divided by 1 cm^2 [1], shape [P], float32."""
+    poses: np.ndarray
+    """Resting rotations (object frame to world), shape [K, 3, 3], float64."""
+    pose_prob: np.ndarray
+    """Probability of each resting pose, shape [K], sums to 1."""
+    watertight: bool
+    """Whether the mesh is closed (mass properties of the hull are used otherwise)."""
+
+    @property
+    def radius(self) -> float:
+        """Bounding-sphere radius about the centre of mass [m]."""
+        return float(np.linalg.norm(self.vertices, axis=1).max())
+
+
+def load_mesh(path: str | Path) -> trimesh.Trimesh:
+    """Load a triangle mesh and repair what can be repaired; ObjectError names the file otherwise."""
+    path = Path(path)
+    if not path.is_file():
+        raise ObjectError(f"{path}: file does not exist")
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise ObjectError(f"{path}: unsupported mesh format {path.suffix!r}; expected one of {MESH_SUFFIXES}")
+    try:
+        loaded = trimesh.load(path, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many types for broken files
+        raise ObjectError(f"{path}: could not be read as a mesh ({type(exc).__name__}: {exc})") from exc
+    return repair_mesh(loaded, str(path))
+
+
+def repair_mesh(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
+    """Merge vertices, drop degenerate and duplicate faces, fix normals; refuse meshes with no volume."""
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ObjectError(f"{name}: mesh has no faces")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise ObjectError(f"{name}: mesh has non-finite (NaN or inf) vertices")
+    mesh = mesh.copy()
+    mesh.merge_vertices()
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) < 4:
+        raise ObjectError(f"{name}: fewer than 4 usable faces after repair")
+    if not mesh.is_watertight:
+        trimesh.repair.fill_holes(mesh)
+    trimesh.repair.fix_normals(mesh)
+    try:
+        hull_volume = mesh.convex_hull.volume
+    except Exception as exc:
+        raise ObjectError(f"{name}: mesh is degenerate (flat or a line): {exc}") from exc
+    if not hull_volume > 1e-12 * max(mesh.extents.max(), 1e-12) ** 3 or hull_volume <= 0:
+        raise ObjectError(f"{name}: mesh has no volume (it is flat)")
+    return mesh
+
+
+def normalise_scale(mesh: trimesh.Trimesh, rng: np.random.Generator) -> float:
+    """Scale factor per PROTOCOL: smallest oriented-box extent = r x 10 cm, r ~ U(0.4, 0.8); largest <= 15 cm."""
+    extents = np.sort(mesh.bounding_box_oriented.primitive.extents)
+    r = rng.uniform(0.4, 0.8)
+    scale = r * 0.10 / extents[0]
+    if extents[-1] * scale > 0.15:
+        scale = 0.15 / extents[-1]
+    return float(scale)
+
+
+def prepare(
+    mesh: trimesh.Trimesh,
+    name: str,
+    seed: int,
+    *,
+    normalise: bool = True,
+    density: float = 500.0,
+    mass_range: tuple[float, float] = (0.05, 0.5),
+    pose_mode: str = "stable",
+    surface_points: int = 256,
+) -> PreparedObject:
+    """Normalise ``mesh`` and precompute everything a trial needs.
+
+    pose_mode: 'stable' (trimesh's resting poses with probabilities), 'most_stable' (the single most
+    probable one) or 'as_given' (the mesh rests as it is, z up).
+    """
+    rng = np.random.default_rng(seed)
+    mesh = mesh.copy()
+    if normalise:
+        mesh.apply_scale(normalise_scale(mesh, rng))
+    solid = mesh if mesh.is_watertight and mesh.is_volume else mesh.convex_hull
+    if solid is not mesh:
+        log.warning("%s: mesh is not a closed volume; mass properties use its convex hull", name)
+    volume = float(solid.volume)
+    if not volume > 0:
+        raise ObjectError(f"{name}: mesh has no positive volume after repair")
+    com = np.asarray(solid.center_mass, dtype=np.float64)
+    mesh.apply_translation(-com)
+    solid_c = solid.copy()
+    solid_c.apply_translation(-com)
+    inertia_per_mass = np.asarray(solid_c.moment_inertia, dtype=np.float64) / solid_c.mass
+    mass = float(np.clip(density * volume, *mass_range))
+
+    points, _ = trimesh.sample.sample_surface_even(mesh, surface_points, seed=seed)
+    if len(points) < surface_points // 2:
+        points, _ = trimesh.sample.sample_surface(mesh, surface_points, seed=seed)
+    # Add the hull's extreme vertices so floor support and sharp corners are always represented.
+    hull_v = mesh.convex_hull.vertices
+    if len(hull_v) > 32:
+        idx = np.random.default_rng(seed + 1).choice(len(hull_v), 32, replace=False)
+        hull_v = hull_v[idx]
+    points = np.concatenate([points, hull_v])
+    weight = np.full(len(points), mesh.area / len(points) / 1e-4)
+
+    if pose_mode == "as_given":
+        poses, probs = np.eye(3)[None], np.ones(1)
+    elif pose_mode in ("stable", "most_stable"):
+        poses, probs = _stable_poses(mesh, name)
+        if pose_mode == "most_stable":
+            poses, probs = poses[:1], np.ones(1)
+    else:
+        raise ValueError(f"pose_mode must be 'stable', 'most_stable' or 'as_given', got {pose_mode!r}")
+
+    return PreparedObject(
+        name=name,
+        vertices=np.asarray(mesh.vertices, dtype=np.float64),
+        faces=np.asarray(mesh.faces, dtype=np.int64),
+        mass=mass,
+        inertia_per_mass=inertia_per_mass,
+        points=points.astype(np.float32),
+        point_weight=weight.astype(np.float32),
+        poses=poses,
+        pose_prob=probs,
+        watertight=bool(mesh.is_watertight),
+    )
+
+
+def _stable_poses(mesh: trimesh.Trimesh, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Most probable resting rotations (about the centre of mass) and their renormalised probabilities."""
+    try:
+        transforms, probs = trimesh.poses.compute_stable_poses(mesh, center_mass=np.zeros(3))
+    except Exception as exc:
+        log.warning("%s: stable poses failed (%s); resting as given", name, exc)
+        return np.eye(3)[None], np.ones(1)
+    if len(transforms) == 0:
+        return np.eye(3)[None], np.ones(1)
+    order = np.argsort(-np.asarray(probs))[:MAX_POSES]
+    rots = np.stack([transforms[i][:3, :3] for i in order])
+    p = np.asarray(probs, dtype=np.float64)[order]
+    p = p / p.sum() if p.sum() > 0 else np.full(len(p), 1.0 / len(p))
+    return rots, p
