@@ -30,6 +30,9 @@ FIELD_REACH = wp.constant(H_MAX)
 CONTACT_LEFT = wp.constant(0)
 CONTACT_RIGHT = wp.constant(1)
 CONTACT_FLOOR = wp.constant(2)
+CONTACT_TWIST = wp.constant(3)
+"""Stick slot holding the torsional twist [rad] of (left, right, floor) contact as a vec3."""
+STICK_SLOTS = 4
 
 POINTS_PER_THREAD = 16
 """Surface points handled by one thread of ``eval_finger_contact``."""
@@ -67,6 +70,36 @@ def penalty_contact(
         # Slipping: the spring is reset to the length that carries the Coulomb force.
         stick = -f_t / (weight * kt + 1.0e-12)
     return normal * f_n + f_t, stick
+
+
+@wp.func
+def torsion_contact(
+    f_n: float,
+    normal: wp.vec3,
+    w_rel: wp.vec3,
+    twist_prev: float,
+    weight: float,
+    mu: float,
+    torsion_length: float,
+    kt: float,
+    kt_damp: float,
+    dt: float,
+):
+    """Torsional friction torque [N m] about the normal at one point, and the new twist [rad].
+
+    A stick twist with a Coulomb clamp at mu * torsion_length * f_n (torsional friction as in MuJoCo's
+    condim 4): without it a pinch that touches an object on one edge lets the object swing about the
+    pinch axis freely. Stiffness and damping are the tangential ones times torsion_length^2.
+    """
+    w_n = wp.dot(w_rel, normal)
+    twist = twist_prev + w_n * dt
+    l2 = torsion_length * torsion_length
+    tau = -(weight * kt * l2) * twist - (weight * kt_damp * l2) * w_n
+    limit = mu * torsion_length * f_n
+    if wp.abs(tau) > limit:
+        tau = wp.sign(tau) * limit
+        twist = -tau / (weight * kt * l2 + 1.0e-20)
+    return normal * tau, twist
 
 
 @wp.func
@@ -120,6 +153,7 @@ def point_contact(
     kd: float,
     kt: float,
     kt_damp: float,
+    torsion_length: float,
     dt: float,
     stick_out: wp.array3d[wp.vec3],
     body_f_out: wp.array[wp.spatial_vector],
@@ -130,18 +164,26 @@ def point_contact(
     com = wp.transform_get_translation(X)
     p = wp.transform_point(X, point_position[k])
     r = p - com
-    v_p = wp.spatial_top(qd) + wp.cross(wp.spatial_bottom(qd), r)
+    omega = wp.spatial_bottom(qd)
+    v_p = wp.spatial_top(qd) + wp.cross(omega, r)
     weight = point_weight[k]
+    twist_prev = stick_in[world, i, CONTACT_TWIST]
+    twist = wp.vec3(0.0)
 
     force = wp.vec3(0.0)
+    torque = wp.vec3(0.0)
     deepest = float(0.0)
 
     # Floor, z = 0.
     if p[2] < 0.0:
+        up = wp.vec3(0.0, 0.0, 1.0)
         f, s = penalty_contact(
-            -p[2], wp.vec3(0.0, 0.0, 1.0), v_p, stick_in[world, i, CONTACT_FLOOR], weight, mu, ke, kd, kt, kt_damp, dt
+            -p[2], up, v_p, stick_in[world, i, CONTACT_FLOOR], weight, mu, ke, kd, kt, kt_damp, dt
         )
+        tau, tw = torsion_contact(wp.dot(f, up), up, omega, twist_prev[2], weight, mu, torsion_length, kt, kt_damp, dt)
         force += f
+        torque += tau
+        twist[2] = tw
         stick_out[world, i, CONTACT_FLOOR] = s
         deepest = wp.max(deepest, -p[2])
     else:
@@ -158,15 +200,22 @@ def point_contact(
             f, s = penalty_contact(
                 depth, n, v_p - v_surface, stick_in[world, i, finger], weight, mu, ke, kd, kt, kt_damp, dt
             )
+            # The fingers translate only, so the relative spin is the object's.
+            tau, tw = torsion_contact(
+                wp.dot(f, n), n, omega, twist_prev[finger], weight, mu, torsion_length, kt, kt_damp, dt
+            )
             force += f
+            torque += tau
+            twist[finger] = tw
             slide_force -= slide_dir * f[0]
             stick_out[world, i, finger] = s
             deepest = wp.max(deepest, depth)
         else:
             stick_out[world, i, finger] = wp.vec3(0.0)
+    stick_out[world, i, CONTACT_TWIST] = twist
 
     if deepest > 0.0:
-        wp.atomic_add(body_f_out, world, wp.spatial_vector(force, wp.cross(r, force)))
+        wp.atomic_add(body_f_out, world, wp.spatial_vector(force, wp.cross(r, force) + torque))
         wp.atomic_add(finger_force_out, world, slide_force)
         wp.atomic_max(penetration_out, world, deepest)
 
@@ -194,6 +243,7 @@ def eval_finger_contact(
     kd: float,
     kt: float,
     kt_damp: float,
+    torsion_length: float,
     dt: float,
     # Out:
     stick_out: wp.array3d[wp.vec3],
@@ -209,7 +259,9 @@ def eval_finger_contact(
     field_table: tabulated finger fields (h [m], dh/dv, dh/dw), shape [design_count, 2, NV, NW].
     hand_pos / hand_vel: palm centre [m] and its velocity [m/s], shape [world_count].
     finger_slide / finger_slide_vel: each finger's travel toward the centre [m], [m/s], shape [world_count].
-    stick_in / stick_out: stick displacement per (world, point, contact), shape [world_count, capacity, 3].
+    stick_in / stick_out: stick displacement [m] per (world, point, contact) in slots 0-2 (left, right,
+        floor) and the torsional twists [rad] in slot 3, shape [world_count, capacity, STICK_SLOTS].
+    torsion_length: torsional friction length [m] (PROTOCOL: 5 mm).
     finger_force_out: generalised force on the (coupled) slide [N], shape [world_count].
     penetration_out: largest contact depth so far [m], shape [world_count].
     """
@@ -238,6 +290,7 @@ def eval_finger_contact(
                 stick_out[world, i, 0] = wp.vec3(0.0)
                 stick_out[world, i, 1] = wp.vec3(0.0)
                 stick_out[world, i, 2] = wp.vec3(0.0)
+                stick_out[world, i, 3] = wp.vec3(0.0)
         return
 
     qd = body_qd[world]
@@ -251,7 +304,7 @@ def eval_finger_contact(
         if i < count:
             point_contact(
                 world, i, start + i, X, qd, design, mu, hand, hand_v, slide, slide_v,
-                point_position, point_weight, field_table, stick_in, ke, kd, kt, kt_damp, dt,
+                point_position, point_weight, field_table, stick_in, ke, kd, kt, kt_damp, torsion_length, dt,
                 stick_out, body_f_out, finger_force_out, penetration_out,
             )
 

@@ -40,7 +40,7 @@ class TrialConfig:
     mass_max: float = 0.5
     """Upper mass bound [kg]."""
     difficulties: tuple[float, ...] = ()
-    """If non-empty, trial i uses difficulty difficulties[(i // 4) % len] (the `bench` preset); else the run's d."""
+    """If non-empty, trial t of every object uses difficulties[t % len] (the `bench` preset); else the run's d."""
     shake_amplitude: float = 0.03
     """A [m]: amplitude of the shake along y."""
     finger_mass: float = 0.05
@@ -59,6 +59,8 @@ class TrialConfig:
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01
     """Half-range of the object's x/y offset from the hand axis [m]."""
+    torsion_length: float = 0.005
+    """Torsional friction length [m]: each contact resists spin about its normal up to mu * this * f_n."""
 
     def __post_init__(self) -> None:
         _check_range("grip_force", self.grip_force, 0.0, 1000.0)
@@ -80,13 +82,13 @@ class SimConfig:
 
     dt: float = 1.0e-3
     """Integration step [s]."""
-    contact_ke: float = 4.0e3
+    contact_ke: float = 3.0e3
     """Normal stiffness of one contact point [N/m] (scaled by the point's area weight)."""
-    contact_kd: float = 8.0
+    contact_kd: float = 2.0
     """Normal damping of one contact point [N s/m] (scaled by the point's area weight)."""
-    contact_kt: float = 4.0e3
+    contact_kt: float = 2.0e3
     """Tangential stick stiffness of one contact point [N/m] (scaled by the point's area weight)."""
-    contact_kt_damp: float = 4.0
+    contact_kt_damp: float = 1.0
     """Tangential damping of one contact point [N s/m] (scaled by the point's area weight)."""
     drive_kp: float = 4000.0
     """Finger position-drive stiffness [N/m] (the force is then clamped to F_grip)."""

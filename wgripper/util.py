@@ -46,3 +46,10 @@ def _json_default(o: Any) -> Any:
     if isinstance(o, Path):
         return str(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def quiet_warp() -> None:
+    """Silence Warp's per-module load messages (kept at warnings and above)."""
+    import warp as wp
+
+    wp.config.log_level = 30

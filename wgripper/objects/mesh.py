@@ -113,7 +113,7 @@ def prepare(
     density: float = 500.0,
     mass_range: tuple[float, float] = (0.05, 0.5),
     pose_mode: str = "stable",
-    surface_points: int = 256,
+    surface_points: int = 128,
 ) -> PreparedObject:
     """Normalise ``mesh`` and precompute everything a trial needs.
 

@@ -96,9 +96,9 @@ def make_scenario(
             else:
                 mass[o, t] = np.clip(obj.mass, trial_cfg.mass_min, trial_cfg.mass_max)
             if trial_cfg.difficulties:
-                # bench: global trial i = T_index * O + object; its d is difficulties[(i // 4) % len].
-                i = t * O + o
-                diff[o, t] = trial_cfg.difficulties[(i // 4) % len(trial_cfg.difficulties)]
+                # bench: global trial i = 4 t + o over its 4 objects uses difficulties[(i // 4) % 4], which
+                # is difficulties[t % 4]: written per trial so a batch split by objects keeps it.
+                diff[o, t] = trial_cfg.difficulties[t % len(trial_cfg.difficulties)]
             else:
                 diff[o, t] = difficulty
             tip_grasp = max(TIP_MIN_Z, top - TIP_BELOW_TOP)

@@ -133,7 +133,7 @@ class TrialSimulator:
         self._ff.launch_tabulate(self.design_control, self.field_table)
         cap = int(counts.max())
         if cap != self._point_capacity:
-            self.stick = tuple(wp.zeros((self.world_count, cap, 3), dtype=wp.vec3, device=dev) for _ in range(2))
+            self.stick = tuple(wp.zeros((self.world_count, cap, self._fc.STICK_SLOTS), dtype=wp.vec3, device=dev) for _ in range(2))
             self._point_capacity = cap
         else:
             for s in self.stick:
@@ -182,7 +182,7 @@ class TrialSimulator:
                 self.object_point_start, self.object_point_count, self.object_radius,
                 self.point_position, self.point_weight, self.field_table,
                 self.hand_pos, self.hand_vel, self.slide, self.slide_vel, self.stick[a],
-                sim.contact_ke, sim.contact_kd, sim.contact_kt, sim.contact_kt_damp, sim.dt,
+                sim.contact_ke, sim.contact_kd, sim.contact_kt, sim.contact_kt_damp, trial.torsion_length, sim.dt,
             ],
             outputs=[self.stick[1 - a], s_in.body_f, self.finger_force, self.penetration],
             device=self.device,

@@ -1,0 +1,66 @@
+"""Physical sanity of whole trials: each of these can fail if the simulation is wrong."""
+
+import numpy as np
+import pytest
+
+from wgripper.config import get_preset
+from wgripper.gripper.design import DesignSpace
+from wgripper.sim.executor import merge_by_objects
+from wgripper.sim.trials import run_trials
+
+NEUTRAL = DesignSpace().neutral
+
+
+@pytest.mark.parametrize("mass", [0.1, 0.3])
+def test_object_left_alone_stays_at_rest(bench, mass):
+    # No grip force: the fingers never close and the hand passes around the object.
+    preset = get_preset("bench", grip_force=0.0, mass_min=mass, mass_max=mass)
+    res = run_trials(NEUTRAL, bench.objects, 2, preset=preset, seed=0)
+    drift = np.linalg.norm(res.final_position - res.scenario.position[None], axis=-1)[0]
+    flat_based = [0, 1, 3]  # cube, upright cylinder, hull on its face
+    assert drift[flat_based].max() < 2e-3, drift
+    # A (faceted) sphere on a plane is neutrally stable: it may roll onto three samples, never sink or jump.
+    assert drift[2].max() < 1.5e-2
+    dz = np.abs(res.final_position[..., 2] - res.scenario.position[None, ..., 2])
+    assert dz.max() < 2e-3, dz
+    assert not res.grasp.any() and not res.shake.any()
+    assert res.max_penetration.max() < 3e-3
+
+
+def test_zero_friction_drops_every_object(bench):
+    res = run_trials(NEUTRAL, bench.objects, 2, preset=get_preset("bench", mu=0.0), seed=0)
+    assert not res.grasp.any()
+    assert np.all(res.final_position[..., 2] < 0.05)
+
+
+def test_neutral_fingers_hold_bench_objects_at_30N(bench):
+    res = run_trials(NEUTRAL, bench.objects, 4, preset="bench", seed=7)
+    assert res.grasp.all(), res.grasp
+    assert res.shake.mean() >= 0.9
+    assert not res.nonfinite.any()
+
+
+def test_identical_designs_give_identical_trials(bench):
+    res = run_trials(np.stack([NEUTRAL, NEUTRAL]), bench.objects[:2], 2, preset="bench", seed=3)
+    np.testing.assert_array_equal(res.final_position[0], res.final_position[1])
+    np.testing.assert_array_equal(res.grasp[0], res.grasp[1])
+
+
+def test_splitting_a_batch_by_objects_changes_nothing(bench):
+    whole = run_trials(NEUTRAL, bench.objects, 2, preset="bench", seed=5)
+    parts = [run_trials(NEUTRAL, bench.objects[:1], 2, preset="bench", seed=5),
+             run_trials(NEUTRAL, bench.objects[1:], 2, preset="bench", seed=5)]
+    merged = merge_by_objects(parts)
+    np.testing.assert_array_equal(merged.final_position, whole.final_position)
+    np.testing.assert_array_equal(merged.shake, whole.shake)
+
+
+def test_bad_inputs_are_refused(bench):
+    with pytest.raises(ValueError, match="length"):
+        run_trials(np.zeros(3), bench.objects, 1)
+    with pytest.raises(ValueError, match="non-finite"):
+        run_trials(np.full(50, np.nan), bench.objects, 1)
+    with pytest.raises(ValueError, match="trials"):
+        run_trials(NEUTRAL, bench.objects, 0)
+    with pytest.raises(ValueError, match="preset"):
+        run_trials(NEUTRAL, bench.objects, 1, preset="nope")

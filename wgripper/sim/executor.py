@@ -1,0 +1,135 @@
+"""Evaluating batches of trials in this process or across worker processes.
+
+Warp's CPU kernels run on one core per process, so a batch is split by objects across worker
+processes, each holding the object set and its compiled kernels and simulators for the life of the
+pool. The trial randomness depends on (seed, object name, trial) only, so a split batch gives exactly
+the labels of the unsplit one.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Preset
+from ..objects.mesh import PreparedObject
+from .layout import WorldLayout
+from .scenario import Scenario
+from .trials import TrialResult, run_trials
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BatchRequest:
+    """One batch: designs x chosen objects x trials."""
+
+    designs: np.ndarray
+    """Normalised design vectors, shape [design_count, n]."""
+    object_indices: tuple[int, ...]
+    """Indices into the executor's object list."""
+    trials: int
+    difficulty: float
+    seed: int
+
+
+class InProcessExecutor:
+    """Runs every batch in this process."""
+
+    def __init__(self, objects: list[PreparedObject], preset: Preset, device: str | None = None) -> None:
+        self.objects = objects
+        self.preset = preset
+        self.device = device
+        self.workers = 1
+
+    def evaluate(self, req: BatchRequest) -> TrialResult:
+        objs = [self.objects[i] for i in req.object_indices]
+        return run_trials(req.designs, objs, req.trials, req.difficulty, self.preset, seed=req.seed, device=self.device)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(objects: list[PreparedObject], preset: Preset, device: str | None) -> None:
+    from ..util import quiet_warp
+
+    quiet_warp()
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER["exec"] = InProcessExecutor(objects, preset, device)
+
+
+def _worker_run(req: BatchRequest) -> TrialResult:
+    return _WORKER["exec"].evaluate(req)
+
+
+class ProcessExecutor:
+    """Splits each batch by objects over ``workers`` processes (spawned once, kept warm)."""
+
+    def __init__(
+        self, objects: list[PreparedObject], preset: Preset, workers: int, device: str | None = None
+    ) -> None:
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self.objects = objects
+        self.preset = preset
+        self.workers = workers
+        ctx = mp.get_context("spawn")
+        self.pool = ctx.Pool(workers, initializer=_worker_init, initargs=(objects, preset, device))
+
+    def evaluate(self, req: BatchRequest) -> TrialResult:
+        chunks = [c for c in np.array_split(np.asarray(req.object_indices), self.workers) if len(c)]
+        reqs = [BatchRequest(req.designs, tuple(int(i) for i in c), req.trials, req.difficulty, req.seed)
+                for c in chunks]
+        parts = self.pool.map(_worker_run, reqs)
+        return merge_by_objects(parts)
+
+    def close(self) -> None:
+        self.pool.close()
+        self.pool.join()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def make_executor(
+    objects: list[PreparedObject], preset: Preset, workers: int = 1, device: str | None = None
+) -> InProcessExecutor | ProcessExecutor:
+    """In-process for one worker, else a process pool."""
+    if workers <= 1:
+        return InProcessExecutor(objects, preset, device)
+    return ProcessExecutor(objects, preset, workers, device)
+
+
+def merge_by_objects(parts: list[TrialResult]) -> TrialResult:
+    """Concatenate results of the same designs over disjoint object chunks (axis 1)."""
+    if len(parts) == 1:
+        return parts[0]
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)  # noqa: E731
+    scen = Scenario(**{
+        f: np.concatenate([getattr(p.scenario, f) for p in parts], axis=0)
+        for f in Scenario.__dataclass_fields__
+    })
+    first = parts[0].layout
+    layout = WorldLayout(first.design_count, sum(p.layout.object_count for p in parts), first.trial_count)
+    return TrialResult(
+        layout=layout, grasp=cat("grasp"), shake=cat("shake"), score=cat("score"),
+        final_position=cat("final_position"), final_quat=cat("final_quat"),
+        max_penetration=cat("max_penetration"), nonfinite=cat("nonfinite"), scenario=scen,
+        wall_time=max(p.wall_time for p in parts), info=dict(parts[0].info, workers=len(parts)),
+    )
