@@ -39,6 +39,12 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=int, default=1, help="worker processes (one core each)")
     e.add_argument("--out", default=None, help="JSON output path (default: evaluate.json)")
 
+    from .export.cli import add_export_parser
+    from .search.cli import add_design_parser
+
+    add_design_parser(sub)
+    add_export_parser(sub)
+
     return p
 
 

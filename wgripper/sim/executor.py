@@ -50,7 +50,7 @@ class InProcessExecutor:
         objs = [self.objects[i] for i in req.object_indices]
         return run_trials(req.designs, objs, req.trials, req.difficulty, self.preset, seed=req.seed, device=self.device)
 
-    def close(self) -> None:
+    def close(self, terminate: bool = False) -> None:
         pass
 
     def __enter__(self):
@@ -64,6 +64,9 @@ _WORKER: dict = {}
 
 
 def _worker_init(objects: list[PreparedObject], preset: Preset, device: str | None) -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and ends the pool
     from ..util import quiet_warp
 
     quiet_warp()
@@ -96,8 +99,11 @@ class ProcessExecutor:
         parts = self.pool.map(_worker_run, reqs)
         return merge_by_objects(parts)
 
-    def close(self) -> None:
-        self.pool.close()
+    def close(self, terminate: bool = False) -> None:
+        if terminate:
+            self.pool.terminate()
+        else:
+            self.pool.close()
         self.pool.join()
 
     def __enter__(self):

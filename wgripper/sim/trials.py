@@ -27,6 +27,8 @@ log = logging.getLogger(__name__)
 
 TRIAL_DURATION = 3.0
 """Simulated length of one trial [s]."""
+CPU_CHUNK_WORLDS = 64
+"""Worlds simulated together on the CPU (larger batches run as consecutive chunks)."""
 
 
 @dataclass
@@ -108,16 +110,22 @@ class TrialSimulator:
     # ------------------------------------------------------------------------------------------------------
     def load(
         self,
-        layout: WorldLayout,
+        world_design: np.ndarray,
+        world_object: np.ndarray,
+        world_trial: np.ndarray,
         objects: list[PreparedObject],
         control: np.ndarray,
         scenario: Scenario,
         trial: TrialConfig,
     ) -> None:
-        """Write one batch's per-world arrays (no model rebuild)."""
-        if layout.world_count != self.world_count:
-            raise ValueError(f"simulator holds {self.world_count} worlds, batch has {layout.world_count}")
-        d_idx, o_idx, t_idx = layout.decode()
+        """Write one batch's per-world arrays (no model rebuild).
+
+        world_design / world_object / world_trial: indices of each world, shape [world_count], int.
+        control: control heights [m] of every design, shape [design_count, 2, 5, 5].
+        """
+        if len(world_design) != self.world_count:
+            raise ValueError(f"simulator holds {self.world_count} worlds, batch has {len(world_design)}")
+        d_idx, o_idx, t_idx = world_design, world_object, world_trial
         dev = self.device
         counts = np.array([len(o.points) for o in objects], dtype=np.int32)
         starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int32)
@@ -276,14 +284,29 @@ def run_trials(
     p = get_preset(preset) if isinstance(preset, str) else preset
     layout = WorldLayout(len(designs), len(objects), int(trials))
     scenario = make_scenario(objects, layout.trial_count, p.trial, difficulty, seed)
-    sim = get_simulator(layout.world_count, p.sim, device)
-    sim.load(layout, objects, space.to_control(designs), scenario, p.trial)
-    wall = sim.run(capture=capture)
-
-    q = sim.states[0].body_q.numpy()
-    grasp = layout.unflatten(sim.grasp.numpy().astype(bool))
-    shake = layout.unflatten(sim.shake.numpy().astype(bool))
-    nonfinite = layout.unflatten(sim.nonfinite.numpy().astype(bool))
+    control = space.to_control(designs)
+    d_idx, o_idx, t_idx = layout.decode()
+    dev = wp.get_device(device)
+    # On the CPU the per-step state of a few hundred worlds no longer fits in cache; consecutive chunks
+    # of worlds, each simulated to the end, run ~25% faster than one sweep over all (see docs/benchmarks.md).
+    chunk = layout.world_count if dev.is_cuda else min(layout.world_count, CPU_CHUNK_WORLDS)
+    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen")}
+    wall = 0.0
+    for start in range(0, layout.world_count, chunk):
+        sel = slice(start, min(start + chunk, layout.world_count))
+        sim = get_simulator(sel.stop - sel.start, p.sim, device)
+        sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial)
+        wall += sim.run(capture=capture)
+        out["q"].append(sim.states[0].body_q.numpy())
+        out["grasp"].append(sim.grasp.numpy())
+        out["shake"].append(sim.shake.numpy())
+        out["nonfinite"].append(sim.nonfinite.numpy())
+        out["pen"].append(sim.penetration.numpy())
+    cat = {k: np.concatenate(v) for k, v in out.items()}
+    q = cat["q"]
+    grasp = layout.unflatten(cat["grasp"].astype(bool))
+    shake = layout.unflatten(cat["shake"].astype(bool))
+    nonfinite = layout.unflatten(cat["nonfinite"].astype(bool))
     if nonfinite.any():
         log.warning("%d of %d worlds went non-finite; they count as failures", nonfinite.sum(), nonfinite.size)
         grasp &= ~nonfinite
@@ -295,7 +318,7 @@ def run_trials(
         score=(grasp.astype(float) + shake.astype(float)) / 2.0,
         final_position=layout.unflatten(q[:, :3]),
         final_quat=layout.unflatten(q[:, 3:]),
-        max_penetration=layout.unflatten(sim.penetration.numpy()),
+        max_penetration=layout.unflatten(cat["pen"]),
         nonfinite=nonfinite,
         scenario=scenario,
         wall_time=wall,

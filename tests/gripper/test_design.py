@@ -1,0 +1,56 @@
+import numpy as np
+import pytest
+import torch
+
+from wgripper.gripper.design import H_MAX, H_MIN, DesignSpace, field
+from wgripper.gripper.io import load_design, save_design
+
+
+def test_neutral_maps_to_flat_fingers():
+    s = DesignSpace()
+    assert s.size == 50
+    np.testing.assert_allclose(s.to_control(s.neutral), 0.0, atol=1e-12)
+    m = DesignSpace(mirrored=True)
+    assert m.size == 25 and m.to_control(m.neutral).shape == (2, 5, 5)
+
+
+def test_bounds_map_to_field_limits():
+    s = DesignSpace()
+    np.testing.assert_allclose(s.to_control(np.zeros(50)), H_MIN)
+    np.testing.assert_allclose(s.to_control(np.ones(50)), H_MAX)
+
+
+@pytest.mark.parametrize("bad, msg", [(np.zeros(49), "length"), (np.full(50, np.nan), "non-finite"),
+                                      (np.full(50, 1.5), r"\[0, 1\]"), (np.full(50, -0.1), r"\[0, 1\]")])
+def test_bad_design_vectors_are_refused(bad, msg):
+    with pytest.raises(ValueError, match=msg):
+        DesignSpace().to_control(bad)
+
+
+def test_torch_and_numpy_fields_agree_and_torch_differentiates(rng):
+    s = DesignSpace()
+    u = rng.uniform(0, 1, 50)
+    v = rng.uniform(-0.02, 0.02, 30)
+    w = rng.uniform(-0.03, 0.03, 30)
+    c_np = s.to_control(u)
+    ut = torch.tensor(u, requires_grad=True)
+    c_t = s.to_control(ut)
+    h_np = field(c_np[1], v, w)[0]
+    h_t = field(c_t[1], torch.tensor(v), torch.tensor(w))[0]
+    np.testing.assert_allclose(h_t.detach().numpy(), h_np, atol=1e-12)
+    h_t.sum().backward()
+    assert ut.grad is not None and ut.grad[25:].abs().sum() > 0 and ut.grad[:25].abs().sum() == 0
+
+
+def test_design_files_round_trip(tmp_path):
+    s = DesignSpace()
+    u = np.linspace(0, 1, 50)
+    save_design(tmp_path / "d.json", u, s, note="x")
+    got, space = load_design(tmp_path / "d.json")
+    np.testing.assert_allclose(got, u)
+    assert space == s
+    (tmp_path / "bad.json").write_text('{"design": [0.1, 0.2]}')
+    with pytest.raises(ValueError, match="length 50"):
+        load_design(tmp_path / "bad.json")
+    with pytest.raises(FileNotFoundError):
+        load_design(tmp_path / "missing")

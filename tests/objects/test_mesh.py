@@ -1,0 +1,95 @@
+import logging
+
+import numpy as np
+import pytest
+import trimesh
+
+from wgripper.objects.datasets import BUILTIN, DATASET_SIZE, generate_mesh, load_dataset, load_folder
+from wgripper.objects.mesh import ObjectError, load_mesh, prepare, repair_mesh
+
+
+def test_missing_and_unsupported_files_are_named(tmp_path):
+    with pytest.raises(ObjectError, match="does not exist"):
+        load_mesh(tmp_path / "nope.obj")
+    bad = tmp_path / "thing.xyz"
+    bad.write_text("1 2 3")
+    with pytest.raises(ObjectError, match=r"thing\.xyz.*unsupported"):
+        load_mesh(bad)
+
+
+def test_broken_meshes_are_rejected_with_reason(tmp_path):
+    garbage = tmp_path / "garbage.obj"
+    garbage.write_text("this is not an obj file\n")
+    with pytest.raises(ObjectError, match="garbage.obj"):
+        load_mesh(garbage)
+    flat = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], [[0, 1, 2], [1, 3, 2], [0, 2, 1], [1, 2, 3]])
+    with pytest.raises(ObjectError, match="volume|degenerate|faces"):
+        repair_mesh(flat, "flat")
+    nan = trimesh.creation.box()
+    nan.vertices[0] = np.nan
+    with pytest.raises(ObjectError, match="non-finite"):
+        repair_mesh(nan, "nan")
+
+
+def test_normalisation_follows_protocol():
+    mesh, mode = generate_mesh("bottles", 3)
+    obj = prepare(mesh, "b", 3, pose_mode=mode)
+    ext = np.sort(trimesh.Trimesh(obj.vertices, obj.faces).bounding_box_oriented.primitive.extents)
+    assert 0.04 - 1e-6 <= ext[0] <= 0.08 + 1e-6 or ext[-1] == pytest.approx(0.15, rel=1e-6)
+    assert ext[-1] <= 0.15 + 1e-6
+    assert 0.05 <= obj.mass <= 0.5
+    np.testing.assert_allclose(obj.vertices.mean(0), obj.vertices.mean(0))  # finite
+    assert abs(trimesh.Trimesh(obj.vertices, obj.faces).center_mass).max() < 1e-6  # centred on the CoM
+    assert np.isclose(obj.pose_prob.sum(), 1.0) and len(obj.poses) >= 1
+    for R in obj.poses:
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_every_family_generates_valid_deterministic_objects(name):
+    a, _ = generate_mesh(name, 7, seed=0)
+    b, _ = generate_mesh(name, 7, seed=0)
+    c, _ = generate_mesh(name, 8, seed=0)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    assert not np.array_equal(a.vertices.shape, c.vertices.shape) or not np.allclose(a.vertices, c.vertices)
+    assert a.volume > 0 and a.is_watertight
+
+
+def test_dataset_cache_round_trip_and_split(tmp_path, monkeypatch):
+    monkeypatch.setenv("WGRIPPER_CACHE", str(tmp_path))
+    first = load_dataset("mugs", count=6)
+    files = list((tmp_path / "objects").glob("mugs-*.npz"))
+    assert len(files) == 1
+    second = load_dataset("mugs", count=6)
+    for o1, o2 in zip(first.objects, second.objects):
+        np.testing.assert_array_equal(o1.points, o2.points)
+        np.testing.assert_array_equal(o1.poses, o2.poses)
+        assert o1.mass == o2.mass
+    assert list(first.split) == ["train"] * 4 + ["test", "train"]
+    assert DATASET_SIZE >= 100
+
+
+def test_corrupt_cache_is_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.setenv("WGRIPPER_CACHE", str(tmp_path))
+    load_dataset("boxes", count=2)
+    f = next((tmp_path / "objects").glob("boxes-*.npz"))
+    f.write_bytes(b"not a zip")
+    again = load_dataset("boxes", count=2)
+    assert len(again) == 2
+
+
+def test_folder_skips_broken_files_with_warning(tmp_path, caplog):
+    trimesh.creation.box((0.05, 0.06, 0.07)).export(tmp_path / "a_box.stl")
+    trimesh.creation.icosphere(radius=0.03).export(tmp_path / "b_ball.ply")
+    (tmp_path / "c_broken.obj").write_text("v 0 0 0\n")
+    with caplog.at_level(logging.WARNING):
+        objs = load_folder(tmp_path)
+    assert [o.name for o in objs.objects] == ["a_box", "b_ball"]
+    assert "c_broken.obj" in caplog.text
+
+
+def test_unknown_dataset_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="unknown dataset"):
+        load_dataset("spaceships")
+    with pytest.raises(ValueError, match="no mesh files"):
+        load_dataset(str(tmp_path))

@@ -1,0 +1,38 @@
+import pytest
+
+from wgripper.search.curriculum import CurriculumConfig, CurriculumState, update
+
+
+def test_difficulty_climbs_to_target_from_p_zero():
+    cfg = CurriculumConfig(target=1.0, gain=1.0, max_step=0.2)
+    s = CurriculumState.initial(cfg)
+    assert (s.d, s.p) == (0.0, 0.0)
+    for _ in range(4):
+        s = update(s, 0.5, cfg)
+    assert s.d == pytest.approx(0.8)
+    for _ in range(3):
+        s = update(s, 0.5, cfg)
+    assert s.d == 1.0
+
+
+def test_target_success_rises_at_D_and_d_backs_off_when_missed():
+    cfg = CurriculumConfig(target=1.0, p_step=0.1, max_step=0.2, gain=1.0)
+    s = CurriculumState(d=1.0, p=0.3)
+    s = update(s, 0.5, cfg)  # met at D: raise p, success still above the new target: stay at D
+    assert s.p == pytest.approx(0.4) and s.d == 1.0
+    s = update(s, 0.2, cfg)  # missed: lower d by gain * (0.2 - 0.4)
+    assert s.p == pytest.approx(0.4) and s.d == pytest.approx(0.8)
+
+
+def test_plain_es_keeps_d_at_target():
+    cfg = CurriculumConfig(enabled=False, target=0.7)
+    s = CurriculumState.initial(cfg)
+    assert s.d == 0.7
+    assert update(s, 0.0, cfg).d == 0.7
+
+
+def test_bad_curriculum_values():
+    with pytest.raises(ValueError, match="gain"):
+        CurriculumConfig(gain=0)
+    with pytest.raises(ValueError, match="start"):
+        CurriculumConfig(start=2.0, target=1.0)

@@ -1,0 +1,50 @@
+import json
+
+import numpy as np
+import pytest
+
+from wgripper.search.design_run import BUDGETS, DesignRunConfig, run_design
+
+CFG = DesignRunConfig(dataset="boxes", dataset_count=5, seed=3, workers=1, search=BUDGETS["tiny"])
+
+KEYS = ("generation", "d", "p", "next_d", "next_p", "best", "mean", "incumbent", "sigma", "trials")
+
+
+def _records(run):
+    return [{k: r[k] for k in KEYS} for r in map(json.loads, (run / "generations.jsonl").read_text().splitlines())]
+
+
+def test_resumed_run_continues_exactly(tmp_path):
+    straight = tmp_path / "straight"
+    summary = run_design(CFG, straight)
+    assert (straight / "summary.json").is_file() and (straight / "fitness.png").is_file()
+    assert (straight / "curriculum.png").is_file() and (straight / "config.toml").is_file()
+    assert summary["neutral"]["trials"] == summary["cl"]["trials"] > 0
+
+    broken = tmp_path / "broken"
+    part = run_design(CFG, broken, stop_after=1)
+    assert part == {"generations_done": 1, "finished": False}
+    run_design(CFG, broken, resume=True)
+    assert _records(broken) == _records(straight)
+    a = json.loads((straight / "best_design.json").read_text())["design"]
+    b = json.loads((broken / "best_design.json").read_text())["design"]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_refuses_to_overwrite_and_bad_resume(tmp_path):
+    run_design(CFG, tmp_path / "r", stop_after=1)
+    with pytest.raises(ValueError, match="already holds a run"):
+        run_design(CFG, tmp_path / "r")
+    other = DesignRunConfig(dataset="boxes", dataset_count=5, seed=4, workers=1, search=BUDGETS["tiny"])
+    with pytest.raises(ValueError, match="config differs"):
+        run_design(other, tmp_path / "r", resume=True)
+    with pytest.raises(FileNotFoundError, match="checkpoint"):
+        run_design(CFG, tmp_path / "nothing", resume=True)
+
+
+def test_bad_input_fails_before_simulation(tmp_path):
+    with pytest.raises(ValueError, match="unknown dataset"):
+        run_design(DesignRunConfig(dataset="nope", workers=1), tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(ValueError, match="workers"):
+        DesignRunConfig(workers=0)

@@ -1,0 +1,40 @@
+import pytest
+
+from wgripper.config import (
+    SimConfig, TrialConfig, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml,
+)
+
+
+def test_presets_match_protocol():
+    d, b = get_preset("design").trial, get_preset("bench").trial
+    assert (d.grip_force, d.mu, d.mass_mode) == (15.0, 0.5, "density")
+    assert (b.grip_force, b.mu, b.mass_min, b.mass_max) == (30.0, 0.8, 0.1, 0.3)
+    assert b.difficulties == (0.0, 0.19, 0.38, 0.75)
+
+
+def test_overrides_and_unknown_fields():
+    p = get_preset("bench", grip_force=1.5, dt=5e-4)
+    assert p.trial.grip_force == 1.5 and p.sim.dt == 5e-4
+    with pytest.raises(ValueError, match="unknown config field"):
+        get_preset("bench", gripforce=2)
+
+
+@pytest.mark.parametrize("kw, msg", [({"mu": -1}, "mu"), ({"grip_force": float("nan")}, "grip_force"),
+                                     ({"mass_mode": "heavy"}, "mass_mode")])
+def test_bad_values_name_the_field(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        TrialConfig(**kw)
+
+
+def test_toml_round_trip(tmp_path):
+    cfg = TrialConfig(grip_force=7.0, difficulties=(0.1, 0.2))
+    f = tmp_path / "c.toml"
+    f.write_text(to_toml({"trial": dataclass_to_dict(cfg), "sim": dataclass_to_dict(SimConfig())}))
+    data = read_toml(f)
+    assert dataclass_from_dict(TrialConfig, data["trial"]) == cfg
+    assert dataclass_from_dict(SimConfig, data["sim"]) == SimConfig()
+    with pytest.raises(ValueError, match="unknown key"):
+        dataclass_from_dict(TrialConfig, {"grip": 1})
+    (tmp_path / "bad.toml").write_text("x = = 1")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        read_toml(tmp_path / "bad.toml")

@@ -1,0 +1,95 @@
+"""``wgripper design``: the command-line front of a design run."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+
+def add_design_parser(sub) -> None:
+    d = sub.add_parser(
+        "design", help="CMA-ES design run with the automated curriculum",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    src = d.add_mutually_exclusive_group()
+    src.add_argument("--dataset", default=None, help="built-in dataset (default: fruits)")
+    src.add_argument("--objects", default=None, help="a folder of meshes to design for")
+    d.add_argument("--out", required=True, help="run directory")
+    d.add_argument("--budget", default=None, choices=["tiny", "small", "default", "large"],
+                   help="search budget preset (default: default)")
+    d.add_argument("--config", default=None, help="TOML file with DesignRunConfig fields; flags override it")
+    d.add_argument("--seed", type=int, default=None, help="seed of CMA-ES and the trials (default 0)")
+    d.add_argument("--workers", type=int, default=None, help="worker processes, one core each (default 2)")
+    d.add_argument("--target-difficulty", type=float, default=None, help="D: shake speed to design for [m/s] (default 1.0)")
+    d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
+    d.add_argument("--generations", type=int, default=None, help="override the budget's generation count")
+    d.add_argument("--count", type=int, default=None, help="use only the first COUNT objects of the dataset")
+    d.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    d.set_defaults(func=cmd_design)
+
+
+def build_config(args: argparse.Namespace):
+    from .curriculum import CurriculumConfig
+    from .design_run import BUDGETS, CONFIG, DesignRunConfig
+
+    if args.resume and args.config is None and (Path(args.out) / CONFIG).is_file():
+        cfg = DesignRunConfig.from_toml(Path(args.out) / CONFIG)
+    elif args.config:
+        cfg = DesignRunConfig.from_toml(args.config)
+    else:
+        cfg = DesignRunConfig()
+    kw = {}
+    if args.dataset or args.objects:
+        kw["dataset"] = args.dataset or args.objects
+        if args.objects and not Path(args.objects).is_dir():
+            raise ValueError(f"--objects {args.objects}: not a folder")
+    if args.seed is not None:
+        kw["seed"] = args.seed
+    if args.workers is not None:
+        kw["workers"] = args.workers
+    if args.count is not None:
+        kw["dataset_count"] = args.count
+    search = cfg.search if args.budget is None else BUDGETS[args.budget]
+    if args.generations is not None:
+        search = dataclasses.replace(search, generations=args.generations)
+    kw["search"] = search
+    cur = cfg.curriculum
+    if args.target_difficulty is not None:
+        cur = CurriculumConfig(**{**dataclasses.asdict(cur), "target": args.target_difficulty})
+    if args.no_curriculum:
+        cur = dataclasses.replace(cur, enabled=False)
+    kw["curriculum"] = cur
+    return dataclasses.replace(cfg, **kw)
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .design_run import run_design
+
+    cfg = build_config(args)
+    bar = tqdm(total=cfg.search.generations, desc=f"design {cfg.dataset}", unit="gen", dynamic_ncols=True)
+
+    def progress(gen: int, r: dict) -> None:
+        bar.n = gen
+        bar.set_postfix(best=f"{r['best']:.2f}", mean=f"{r['mean']:.2f}", d=f"{r['d']:.2f}", p=f"{r['p']:.2f}",
+                        tps=f"{r['trials_per_s']:.0f}")
+        bar.refresh()
+
+    try:
+        summary = run_design(cfg, args.out, resume=args.resume, progress_fn=progress)
+    finally:
+        bar.close()
+    if summary.get("finished") is False:
+        return 0
+    m = summary["method"]
+    for name in ("neutral", m):
+        row = summary[name]
+        print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
+              f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
+    print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
+    return 0

@@ -1,0 +1,357 @@
+"""A design run: CMA-ES over the finger design vector, with the curriculum, checkpoints and evaluation.
+
+Per generation: ask CMA-ES for a population, evaluate population + incumbent in one batch on the same
+objects, poses and shakes (common random numbers; fresh ones every generation), tell CMA-ES the
+negated success, update the curriculum, append a line to ``generations.jsonl`` and write a checkpoint.
+The incumbent (best design so far) is re-evaluated every generation beside its challengers, so one
+lucky batch cannot crown a design.
+
+Run directory:
+    config.toml          the exact configuration
+    generations.jsonl    one JSON line a generation
+    checkpoint.pkl       our own state (CMA-ES, RNG, curriculum, incumbent); pickle of our own objects only
+    best_design.json     the incumbent design vector
+    fitness.png, curriculum.png
+    summary.json         final held-out evaluation of neutral and designed fingers
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import logging
+import pickle
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..config import (
+    SimConfig, TrialConfig, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml, Preset,
+)
+from ..gripper.design import DesignSpace
+from ..gripper.io import BEST_DESIGN, save_design
+from ..objects.datasets import load_dataset
+from ..sim.executor import BatchRequest, make_executor
+from ..stats import success_table
+from ..util import atomic_write_bytes, atomic_write_text, write_json
+from .curriculum import CurriculumConfig, CurriculumState, update
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT = "checkpoint.pkl"
+CONFIG = "config.toml"
+GENERATIONS = "generations.jsonl"
+SUMMARY = "summary.json"
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """CMA-ES settings and the per-generation evaluation budget."""
+
+    generations: int = 40
+    """Number of generations."""
+    popsize: int = 12
+    """CMA-ES population size."""
+    sigma0: float = 0.12
+    """Initial CMA-ES step size in the normalised design space."""
+    objects_per_generation: int = 12
+    """Training objects drawn (without replacement) each generation."""
+    trials_per_object: int = 2
+    """Trials per object per design each generation."""
+    mirrored: bool = False
+    """Both fingers share one field."""
+
+    def __post_init__(self) -> None:
+        for name in ("generations", "popsize", "objects_per_generation", "trials_per_object"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"search.{name} must be a positive integer, got {v!r}")
+        if self.popsize < 4:
+            raise ValueError(f"search.popsize must be >= 4 for CMA-ES, got {self.popsize}")
+        if not 0 < self.sigma0 <= 0.5:
+            raise ValueError(f"search.sigma0 must be in (0, 0.5], got {self.sigma0!r}")
+
+
+BUDGETS: dict[str, SearchConfig] = {
+    "tiny": SearchConfig(generations=3, popsize=4, objects_per_generation=2, trials_per_object=1),
+    "small": SearchConfig(generations=15, popsize=8, objects_per_generation=8, trials_per_object=2),
+    "default": SearchConfig(generations=40, popsize=12, objects_per_generation=12, trials_per_object=2),
+    "large": SearchConfig(generations=100, popsize=16, objects_per_generation=24, trials_per_object=2),
+}
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """The final held-out evaluation."""
+
+    trials_per_object: int = 8
+    """Trials per test object (the issue asks at least 8)."""
+    seed_offset: int = 7919
+    """Added to the run seed for the held-out trials (new poses, new seeds)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.trials_per_object, int) or self.trials_per_object < 1:
+            raise ValueError(f"eval.trials_per_object must be a positive integer, got {self.trials_per_object!r}")
+
+
+@dataclass(frozen=True)
+class DesignRunConfig:
+    """Everything a design run depends on; saved as config.toml in the run directory."""
+
+    dataset: str = "fruits"
+    """Built-in dataset name or a folder of meshes."""
+    dataset_count: int = 0
+    """Use only the first N objects of the dataset (0 = all)."""
+    seed: int = 0
+    """Seed of CMA-ES and of the trial randomness."""
+    preset: str = "design"
+    """Protocol preset."""
+    workers: int = 2
+    """Worker processes for evaluation (one core each)."""
+    search: SearchConfig = field(default_factory=lambda: BUDGETS["default"])
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    evaluation: EvalConfig = field(default_factory=EvalConfig)
+
+    def __post_init__(self) -> None:
+        if self.preset not in ("design", "bench"):
+            raise ValueError(f"preset must be 'design' or 'bench', got {self.preset!r}")
+        if not isinstance(self.workers, int) or self.workers < 1:
+            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        if not isinstance(self.dataset_count, int) or self.dataset_count < 0:
+            raise ValueError(f"dataset_count must be >= 0, got {self.dataset_count!r}")
+
+    def to_toml(self) -> str:
+        return to_toml(dataclass_to_dict(self))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> DesignRunConfig:
+        return dataclass_from_dict(cls, read_toml(path), str(path))
+
+
+def generation_seed(seed: int, generation: int) -> int:
+    """Fresh trial randomness per generation, reproducible from the run seed."""
+    digest = hashlib.sha256(f"gen/{seed}/{generation}".encode()).digest()
+    return int.from_bytes(digest[:4], "little")
+
+
+@dataclass
+class RunState:
+    """Everything needed to continue a run exactly: pickled to checkpoint.pkl after every generation."""
+
+    generation: int
+    es: object
+    np_random_state: tuple
+    curriculum: CurriculumState
+    incumbent: np.ndarray
+    incumbent_score: float
+    history: list = field(default_factory=list)
+
+
+def _objects(cfg: DesignRunConfig):
+    objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None)
+    train, test = objs.subset("train"), objs.subset("test")
+    if len(train) == 0:
+        raise ValueError(f"dataset {cfg.dataset} has no training objects")
+    if len(test) == 0:
+        log.warning("dataset %s has no test objects; evaluating on training objects", cfg.dataset)
+        test = train
+    return train, test
+
+
+def _new_state(cfg: DesignRunConfig, space: DesignSpace) -> RunState:
+    import cma
+
+    np.random.seed(cfg.seed % (2**32 - 1))
+    opts = {
+        "bounds": [0.0, 1.0], "popsize": cfg.search.popsize, "seed": cfg.seed + 1, "verbose": -9,
+        "maxiter": cfg.search.generations + 1, "tolfun": 0, "tolx": 0, "tolfunhist": 0, "tolstagnation": 10**9,
+    }
+    es = cma.CMAEvolutionStrategy(space.neutral.tolist(), cfg.search.sigma0, opts)
+    return RunState(
+        generation=0, es=es, np_random_state=np.random.get_state(),
+        curriculum=CurriculumState.initial(cfg.curriculum), incumbent=space.neutral.copy(),
+        incumbent_score=float("-inf"),
+    )
+
+
+def run_design(
+    cfg: DesignRunConfig,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    progress_fn: Callable[[int, dict], None] | None = None,
+    evaluate: bool = True,
+    stop_after: int | None = None,
+) -> dict:
+    """Run (or resume) a design run into directory ``out``; returns the summary dict.
+
+    stop_after: stop after this many generations of this call (a test hook for interrupted runs).
+    """
+    out = Path(out)
+    space = DesignSpace(mirrored=cfg.search.mirrored)
+    train, test = _objects(cfg)  # validates the dataset before any simulation
+    preset = get_preset(cfg.preset)
+    ckpt = out / CHECKPOINT
+    if resume:
+        if not ckpt.is_file():
+            raise FileNotFoundError(f"--resume: no {CHECKPOINT} in {out}")
+        saved = DesignRunConfig.from_toml(out / CONFIG)
+        if saved != cfg:
+            raise ValueError(f"--resume: the config differs from the run's {out / CONFIG}; resume with the same settings")
+        with open(ckpt, "rb") as f:
+            state: RunState = pickle.load(f)  # our own run-directory state
+        _truncate_generations(out / GENERATIONS, state.generation)
+        log.info("resuming %s at generation %d", out, state.generation)
+    else:
+        if (out / CHECKPOINT).exists():
+            raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out")
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / CONFIG, cfg.to_toml())
+        state = _new_state(cfg, space)
+
+    executor = make_executor(train.objects, preset, cfg.workers)
+    done_this_call = 0
+    interrupted = False
+    try:
+        while state.generation < cfg.search.generations:
+            if stop_after is not None and done_this_call >= stop_after:
+                break
+            # Work on a copy: an interruption mid-generation leaves the last consistent state intact.
+            work = copy.deepcopy(state)
+            record = _generation(cfg, work, executor, len(train), space)
+            state = work
+            with open(out / GENERATIONS, "a") as f:
+                f.write(json.dumps(record) + "\n")
+            state.history.append(record)
+            _write_checkpoint(ckpt, state)
+            save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
+                        score=state.incumbent_score)
+            done_this_call += 1
+            if progress_fn is not None:
+                progress_fn(state.generation, record)
+    except KeyboardInterrupt:
+        interrupted = True
+        _write_checkpoint(ckpt, state)
+        log.warning("interrupted: checkpoint at generation %d written to %s; continue with --resume", state.generation, out)
+    finally:
+        executor.close(terminate=interrupted)
+    if interrupted:
+        _plots(out, state.history)
+        raise KeyboardInterrupt
+
+    _plots(out, state.history)
+    if state.generation < cfg.search.generations or not evaluate:
+        return {"generations_done": state.generation, "finished": False}
+    summary = final_evaluation(cfg, state, test, preset, space)
+    write_json(out / SUMMARY, summary)
+    return summary
+
+
+def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, space: DesignSpace) -> dict:
+    t0 = time.perf_counter()
+    np.random.set_state(state.np_random_state)
+    es = state.es
+    pop = np.clip(np.asarray(es.ask()), 0.0, 1.0)
+    state.np_random_state = np.random.get_state()
+    gseed = generation_seed(cfg.seed, state.generation)
+    rng = np.random.default_rng(gseed)
+    k = min(cfg.search.objects_per_generation, n_train)
+    objs = tuple(sorted(int(i) for i in rng.choice(n_train, size=k, replace=False)))
+    d = state.curriculum.d
+    designs = np.concatenate([pop, state.incumbent[None]])
+    res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed))
+    scores = res.score.mean(axis=(1, 2))
+    pop_scores, inc_score = scores[:-1], float(scores[-1])
+    es.tell(pop.tolist(), (-pop_scores).tolist())
+    best = int(np.argmax(pop_scores))
+    # A challenger replaces the incumbent only if it beats it on the very same trials.
+    if pop_scores[best] > inc_score:
+        state.incumbent, state.incumbent_score = pop[best].copy(), float(pop_scores[best])
+    else:
+        state.incumbent_score = inc_score
+    pop_success = float(pop_scores.mean())
+    prev = state.curriculum
+    state.curriculum = update(prev, pop_success, cfg.curriculum)
+    wall = time.perf_counter() - t0
+    state.generation += 1
+    return {
+        "generation": state.generation, "d": prev.d, "p": prev.p, "next_d": state.curriculum.d,
+        "next_p": state.curriculum.p, "best": float(pop_scores.max()), "mean": pop_success,
+        "incumbent": state.incumbent_score, "grasp_mean": float(res.grasp[:-1].mean()),
+        "shake_mean": float(res.shake[:-1].mean()), "sigma": float(es.sigma),
+        "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
+    }
+
+
+def _write_checkpoint(path: Path, state: RunState) -> None:
+    atomic_write_bytes(path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _truncate_generations(path: Path, generations: int) -> None:
+    """Drop lines written after the checkpoint (a run killed between the two writes)."""
+    if not path.is_file():
+        return
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip()][:generations]
+    atomic_write_text(path, "".join(ln + "\n" for ln in lines))
+
+
+def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace) -> dict:
+    """Neutral vs designed fingers on held-out trials: test objects, new seeds, d = D."""
+    D = cfg.curriculum.target
+    seed = cfg.seed + cfg.evaluation.seed_offset
+    designs = np.stack([space.neutral, state.incumbent])
+    with make_executor(test.objects, preset, cfg.workers) as ex:
+        res = ex.evaluate(BatchRequest(designs, tuple(range(len(test))), cfg.evaluation.trials_per_object, D, seed))
+    method = "cl" if cfg.curriculum.enabled else "es"
+    return {
+        "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
+        "test_objects": len(test), "trials_per_object": cfg.evaluation.trials_per_object,
+        "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
+        method: success_table(res.score[1], res.grasp[1], res.shake[1]),
+        "generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
+        "simulated_trials": int(sum(r["trials"] for r in state.history)),
+    }
+
+
+def _plots(out: Path, history: list[dict]) -> None:
+    if not history:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = [r["generation"] for r in history]
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
+    ax.plot(g, [r["best"] for r in history], label="best of population")
+    ax.plot(g, [r["mean"] for r in history], label="population mean")
+    ax.plot(g, [r["incumbent"] for r in history], label="incumbent (re-evaluated)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("success (score) at current d")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "fitness.png")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
+    ax.plot(g, [r["d"] for r in history], label="difficulty d [m/s]")
+    ax.plot(g, [r["p"] for r in history], label="target success p")
+    ax.set_xlabel("generation")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "curriculum.png")
+    plt.close(fig)
+
+
+def config_with(base: DesignRunConfig, **kw) -> DesignRunConfig:
+    """``base`` with top-level fields replaced."""
+    return replace(base, **kw)
+
+
+__all__ = ["BUDGETS", "DesignRunConfig", "SearchConfig", "EvalConfig", "run_design", "SimConfig", "TrialConfig"]
