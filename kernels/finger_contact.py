@@ -141,6 +141,7 @@ def point_contact(
     qd: wp.spatial_vector,
     design: int,
     mu: float,
+    contact_scale: float,
     hand: wp.vec3,
     hand_v: wp.vec3,
     slide: float,
@@ -166,7 +167,7 @@ def point_contact(
     r = p - com
     omega = wp.spatial_bottom(qd)
     v_p = wp.spatial_top(qd) + wp.cross(omega, r)
-    weight = point_weight[k]
+    weight = point_weight[k] * contact_scale
     twist_prev = stick_in[world, i, CONTACT_TWIST]
     twist = wp.vec3(0.0)
 
@@ -228,6 +229,7 @@ def eval_finger_contact(
     world_object: wp.array[int],
     world_design: wp.array[int],
     world_mu: wp.array[float],
+    world_contact_scale: wp.array[float],
     object_point_start: wp.array[int],
     object_point_count: wp.array[int],
     object_radius: wp.array[float],
@@ -256,6 +258,7 @@ def eval_finger_contact(
     body_q, body_qd: object pose and twist (body index = world), shape [world_count].
     point_position: object-frame surface points about the centre of mass [m], shape [total_points].
     point_weight: area weight of each point [1], shape [total_points].
+    world_contact_scale: multiplier on every point weight of a world [1], shape [world_count].
     field_table: tabulated finger fields (h [m], dh/dv, dh/dw), shape [design_count, 2, NV, NW].
     hand_pos / hand_vel: palm centre [m] and its velocity [m/s], shape [world_count].
     finger_slide / finger_slide_vel: each finger's travel toward the centre [m], [m/s], shape [world_count].
@@ -303,7 +306,7 @@ def eval_finger_contact(
         i = first + c
         if i < count:
             point_contact(
-                world, i, start + i, X, qd, design, mu, hand, hand_v, slide, slide_v,
+                world, i, start + i, X, qd, design, mu, world_contact_scale[world], hand, hand_v, slide, slide_v,
                 point_position, point_weight, field_table, stick_in, ke, kd, kt, kt_damp, torsion_length, dt,
                 stick_out, body_f_out, finger_force_out, penetration_out,
             )

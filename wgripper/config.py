@@ -100,6 +100,10 @@ class SimConfig:
     """Angular damping passed to Newton's integrator [1/s]."""
     surface_points: int = 128
     """Surface samples per object used for contact."""
+    max_stiffness_per_mass: float = 1500.0
+    """Cap on an object's summed point weights per kg [1/kg]: light objects with much surface (chairs)
+    get proportionally softer contact so explicit integration stays stable (1500 = the 5 cm bench cube
+    at 0.1 kg, the lightest stable case measured)."""
 
     def __post_init__(self) -> None:
         _check_range("dt", self.dt, 1e-5, 5e-3)

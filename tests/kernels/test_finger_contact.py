@@ -135,7 +135,8 @@ def _launch(sc, world_count=1, ctrl=None, requires_grad=False):
         ff.launch_tabulate(c, table)
         wp.launch(fc.eval_finger_contact, dim=fc.contact_launch_dim(W, n), inputs=[
             body_q, body_qd, wp.zeros(W, dtype=int, device=dev), wp.zeros(W, dtype=int, device=dev),
-            wp.full(W, MU, dtype=float, device=dev), wp.array([0], dtype=int, device=dev),
+            wp.full(W, MU, dtype=float, device=dev), wp.full(W, 1.0, dtype=float, device=dev),
+            wp.array([0], dtype=int, device=dev),
             wp.array([n], dtype=int, device=dev), wp.array([0.1], dtype=float, device=dev),
             wp.array(sc["points"], dtype=wp.vec3, device=dev), wp.array(sc["weights"], dtype=float, device=dev),
             table, rep(sc["hand"], wp.vec3), rep(sc["hand_v"], wp.vec3), rep(sc["slide"], float),

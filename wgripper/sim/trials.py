@@ -98,7 +98,7 @@ class TrialSimulator:
         with wp.ScopedDevice(self.device):
             z = lambda dtype=float: wp.zeros(n, dtype=dtype)  # noqa: E731
             self.world_object, self.world_design = z(int), z(int)
-            self.world_mu, self.world_grip = z(), z()
+            self.world_mu, self.world_grip, self.world_contact_scale = z(), z(), z()
             self.world_hover_z, self.world_grasp_z, self.world_difficulty = z(), z(), z()
             self.hand_pos, self.hand_vel = z(wp.vec3), z(wp.vec3)
             self.slide, self.slide_vel, self.finger_force = z(), z(), z()
@@ -165,6 +165,10 @@ class TrialSimulator:
         self.world_object.assign(o_idx)
         self.world_design.assign(d_idx)
         self.world_mu.fill_(trial.mu)
+        weight_sum = np.array([float(o.point_weight.sum()) for o in objects])[o_idx]
+        self.world_contact_scale.assign(
+            np.minimum(1.0, self.sim.max_stiffness_per_mass * mass / weight_sum).astype(np.float32)
+        )
         self.world_grip.fill_(trial.grip_force)
         self.world_hover_z.assign(per_trial(scenario.hover_z).astype(np.float32))
         self.world_grasp_z.assign(per_trial(scenario.grasp_z).astype(np.float32))
@@ -186,7 +190,7 @@ class TrialSimulator:
             fc.eval_finger_contact,
             dim=fc.contact_launch_dim(self.world_count, self._point_capacity),
             inputs=[
-                s_in.body_q, s_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                s_in.body_q, s_in.body_qd, self.world_object, self.world_design, self.world_mu, self.world_contact_scale,
                 self.object_point_start, self.object_point_count, self.object_radius,
                 self.point_position, self.point_weight, self.field_table,
                 self.hand_pos, self.hand_vel, self.slide, self.slide_vel, self.stick[a],
