@@ -36,3 +36,10 @@ def test_bad_curriculum_values():
         CurriculumConfig(gain=0)
     with pytest.raises(ValueError, match="start"):
         CurriculumConfig(start=2.0, target=1.0)
+
+
+def test_unreachable_target_backs_off_at_d_zero():
+    cfg = CurriculumConfig(target=1.0, p_step=0.05)
+    s = CurriculumState(d=0.0, p=0.6)
+    s = update(s, 0.5, cfg)
+    assert s.p == pytest.approx(0.55) and s.d == 0.0

@@ -7,7 +7,7 @@ from wgripper.search.design_run import BUDGETS, DesignRunConfig, run_design
 
 CFG = DesignRunConfig(dataset="boxes", dataset_count=5, seed=3, workers=1, search=BUDGETS["tiny"])
 
-KEYS = ("generation", "d", "p", "next_d", "next_p", "best", "mean", "incumbent", "sigma", "trials")
+KEYS = ("generation", "d", "p", "next_d", "next_p", "best", "mean", "cma_mean", "incumbent", "sigma", "trials")
 
 
 def _records(run):

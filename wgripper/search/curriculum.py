@@ -2,13 +2,17 @@
 
 Each generation the population's mean success s at the current d is observed, then
 
-    d <- clip(d + clip(gain * (s - p), -max_step, +max_step), 0, D)          (proportional controller)
     p <- min(p + p_step, p_max)     if d == D and s >= p                     (raise the target at D)
+    p <- max(p - p_step, p_start)   if d == 0 and s <  p                     (back off an unreachable target)
+    d <- clip(d + clip(gain * (s - p), -max_step, +max_step), 0, D)          (proportional controller)
 
 Starting from p = 0 the controller raises d whenever anything succeeds, so d climbs to D; from then on
 each time the population meets the target at D the target rises, the controller lowers d until the
 population succeeds at p again, and the search keeps arriving at D with more success until it cannot
-improve. With ``enabled = False`` the difficulty stays at D (plain ES, the paper's ablation).
+improve. The back-off rule is ours: when success does not fall with d (on tall boxes the pinch-centre
+criterion fails even without shaking) a raised target can be out of reach at d = 0, and without it the
+controller would park d at 0 for the rest of the run. With ``enabled = False`` the difficulty stays at
+D (plain ES, the paper's ablation).
 """
 
 from __future__ import annotations
@@ -68,6 +72,8 @@ def update(state: CurriculumState, success: float, cfg: CurriculumConfig) -> Cur
     p = state.p
     if at_target and success >= state.p:
         p = min(state.p + cfg.p_step, cfg.p_max)
+    elif state.d <= 1e-9 and success < state.p:
+        p = max(state.p - cfg.p_step, cfg.p_start)
     step = max(-cfg.max_step, min(cfg.max_step, cfg.gain * (success - p)))
     d = max(0.0, min(cfg.target, state.d + step))
     return CurriculumState(d=d, p=p)

@@ -1,10 +1,14 @@
 """A design run: CMA-ES over the finger design vector, with the curriculum, checkpoints and evaluation.
 
-Per generation: ask CMA-ES for a population, evaluate population + incumbent in one batch on the same
-objects, poses and shakes (common random numbers; fresh ones every generation), tell CMA-ES the
-negated success, update the curriculum, append a line to ``generations.jsonl`` and write a checkpoint.
-The incumbent (best design so far) is re-evaluated every generation beside its challengers, so one
-lucky batch cannot crown a design.
+Per generation: ask CMA-ES for a population, evaluate population + the distribution mean + the
+incumbent in one batch on the same objects, poses and shakes (common random numbers; fresh ones every
+generation), tell CMA-ES the negated success, update the curriculum, append a line to
+``generations.jsonl`` and write a checkpoint.
+
+Noise: the incumbent is re-evaluated every generation and its challenger is CMA-ES's mean, compared on
+the very same trials. The best member of a population is deliberately not the challenger: the maximum
+of a dozen noisy scores is biased upward, and crowning it crowns luck. At the end the incumbent and
+the final mean meet once more on a validation batch of every training object at d = D.
 
 Run directory:
     config.toml          the exact configuration
@@ -52,13 +56,13 @@ SUMMARY = "summary.json"
 class SearchConfig:
     """CMA-ES settings and the per-generation evaluation budget."""
 
-    generations: int = 40
+    generations: int = 80
     """Number of generations."""
-    popsize: int = 12
+    popsize: int = 16
     """CMA-ES population size."""
     sigma0: float = 0.12
     """Initial CMA-ES step size in the normalised design space."""
-    objects_per_generation: int = 12
+    objects_per_generation: int = 16
     """Training objects drawn (without replacement) each generation."""
     trials_per_object: int = 2
     """Trials per object per design each generation."""
@@ -78,9 +82,9 @@ class SearchConfig:
 
 BUDGETS: dict[str, SearchConfig] = {
     "tiny": SearchConfig(generations=3, popsize=4, objects_per_generation=2, trials_per_object=1),
-    "small": SearchConfig(generations=15, popsize=8, objects_per_generation=8, trials_per_object=2),
-    "default": SearchConfig(generations=40, popsize=12, objects_per_generation=12, trials_per_object=2),
-    "large": SearchConfig(generations=100, popsize=16, objects_per_generation=24, trials_per_object=2),
+    "small": SearchConfig(generations=20, popsize=10, objects_per_generation=10, trials_per_object=2),
+    "default": SearchConfig(generations=80, popsize=16, objects_per_generation=16, trials_per_object=2),
+    "large": SearchConfig(generations=200, popsize=24, objects_per_generation=24, trials_per_object=2),
 }
 
 
@@ -246,6 +250,9 @@ def run_design(
     _plots(out, state.history)
     if state.generation < cfg.search.generations or not evaluate:
         return {"generations_done": state.generation, "finished": False}
+    state = select_final(cfg, state, train, preset)
+    save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
+                score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
     summary = final_evaluation(cfg, state, test, preset, space)
     write_json(out / SUMMARY, summary)
     return summary
@@ -262,15 +269,15 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, s
     k = min(cfg.search.objects_per_generation, n_train)
     objs = tuple(sorted(int(i) for i in rng.choice(n_train, size=k, replace=False)))
     d = state.curriculum.d
-    designs = np.concatenate([pop, state.incumbent[None]])
+    mean = np.clip(np.asarray(es.mean), 0.0, 1.0)
+    designs = np.concatenate([pop, mean[None], state.incumbent[None]])
     res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed))
     scores = res.score.mean(axis=(1, 2))
-    pop_scores, inc_score = scores[:-1], float(scores[-1])
+    pop_scores, mean_score, inc_score = scores[:-2], float(scores[-2]), float(scores[-1])
     es.tell(pop.tolist(), (-pop_scores).tolist())
-    best = int(np.argmax(pop_scores))
-    # A challenger replaces the incumbent only if it beats it on the very same trials.
-    if pop_scores[best] > inc_score:
-        state.incumbent, state.incumbent_score = pop[best].copy(), float(pop_scores[best])
+    # The mean replaces the incumbent only if it beats it on the very same trials.
+    if mean_score > inc_score:
+        state.incumbent, state.incumbent_score = mean.copy(), mean_score
     else:
         state.incumbent_score = inc_score
     pop_success = float(pop_scores.mean())
@@ -281,8 +288,9 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, s
     return {
         "generation": state.generation, "d": prev.d, "p": prev.p, "next_d": state.curriculum.d,
         "next_p": state.curriculum.p, "best": float(pop_scores.max()), "mean": pop_success,
-        "incumbent": state.incumbent_score, "grasp_mean": float(res.grasp[:-1].mean()),
-        "shake_mean": float(res.shake[:-1].mean()), "sigma": float(es.sigma),
+        "cma_mean": mean_score, "incumbent": state.incumbent_score,
+        "grasp_mean": float(res.grasp[:-2].mean()), "shake_mean": float(res.shake[:-2].mean()),
+        "sigma": float(es.sigma),
         "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
     }
 
@@ -297,6 +305,25 @@ def _truncate_generations(path: Path, generations: int) -> None:
         return
     lines = [ln for ln in path.read_text().splitlines() if ln.strip()][:generations]
     atomic_write_text(path, "".join(ln + "\n" for ln in lines))
+
+
+def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset) -> RunState:
+    """Incumbent against the final CMA-ES mean on every training object at d = D (fresh seed)."""
+    mean = np.clip(np.asarray(state.es.mean), 0.0, 1.0)
+    if np.array_equal(mean, state.incumbent):
+        return state
+    seed = generation_seed(cfg.seed, 10**6)
+    with make_executor(train.objects, preset, cfg.workers) as ex:
+        res = ex.evaluate(BatchRequest(np.stack([state.incumbent, mean]), tuple(range(len(train))),
+                                       cfg.search.trials_per_object, cfg.curriculum.target, seed))
+    s_inc, s_mean = res.score.mean(axis=(1, 2))
+    state = copy.deepcopy(state)
+    if s_mean > s_inc:
+        state.incumbent, state.incumbent_score = mean, float(s_mean)
+    state.history[-1]["selected"] = "cma_mean" if s_mean > s_inc else "incumbent"
+    state.history[-1]["validation"] = {"incumbent": float(s_inc), "cma_mean": float(s_mean)}
+    log.info("final selection on %d training objects at D: incumbent %.3f, CMA mean %.3f", len(train), s_inc, s_mean)
+    return state
 
 
 def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace) -> dict:
@@ -329,6 +356,7 @@ def _plots(out: Path, history: list[dict]) -> None:
     fig, ax = plt.subplots(figsize=(6, 3.5), dpi=110)
     ax.plot(g, [r["best"] for r in history], label="best of population")
     ax.plot(g, [r["mean"] for r in history], label="population mean")
+    ax.plot(g, [r["cma_mean"] for r in history], label="CMA-ES mean")
     ax.plot(g, [r["incumbent"] for r in history], label="incumbent (re-evaluated)")
     ax.set_xlabel("generation")
     ax.set_ylabel("success (score) at current d")
