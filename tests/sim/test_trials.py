@@ -55,6 +55,18 @@ def test_splitting_a_batch_by_objects_changes_nothing(bench):
     np.testing.assert_array_equal(merged.shake, whole.shake)
 
 
+def test_batches_larger_than_a_cpu_chunk_match_their_parts(bench):
+    """Two full chunks on one cached simulator: each chunk's results must survive the next chunk."""
+    from wgripper.sim.trials import CPU_CHUNK_WORLDS
+
+    per_object = CPU_CHUNK_WORLDS // 2
+    whole = run_trials(NEUTRAL, bench.objects, per_object, preset="bench", seed=9)  # 4 objects: 2 chunks
+    first = run_trials(NEUTRAL, bench.objects[:2], per_object, preset="bench", seed=9)
+    second = run_trials(NEUTRAL, bench.objects[2:], per_object, preset="bench", seed=9)
+    np.testing.assert_array_equal(whole.final_position[0, :2], first.final_position[0])
+    np.testing.assert_array_equal(whole.final_position[0, 2:], second.final_position[0])
+
+
 def test_bad_inputs_are_refused(bench):
     with pytest.raises(ValueError, match="length"):
         run_trials(np.zeros(3), bench.objects, 1)

@@ -14,6 +14,7 @@ Run directory:
     config.toml          the exact configuration
     generations.jsonl    one JSON line a generation
     checkpoint.pkl       our own state (CMA-ES, RNG, curriculum, incumbent); pickle of our own objects only
+    trials/gen_NNNN.npz  every simulated trial of a generation, by column (design, object, pose, d, labels)
     best_design.json     the incumbent design vector
     fitness.png, curriculum.png
     summary.json         final held-out evaluation of neutral and designed fingers
@@ -226,7 +227,8 @@ def run_design(
                 break
             # Work on a copy: an interruption mid-generation leaves the last consistent state intact.
             work = copy.deepcopy(state)
-            record = _generation(cfg, work, executor, len(train), space)
+            record, trial_log = _generation(cfg, work, executor, train, space)
+            write_trial_log(out / "trials" / f"gen_{work.generation:04d}.npz", trial_log)
             state = work
             with open(out / GENERATIONS, "a") as f:
                 f.write(json.dumps(record) + "\n")
@@ -258,7 +260,7 @@ def run_design(
     return summary
 
 
-def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, space: DesignSpace) -> dict:
+def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: DesignSpace) -> tuple[dict, dict]:
     t0 = time.perf_counter()
     np.random.set_state(state.np_random_state)
     es = state.es
@@ -266,6 +268,7 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, s
     state.np_random_state = np.random.get_state()
     gseed = generation_seed(cfg.seed, state.generation)
     rng = np.random.default_rng(gseed)
+    n_train = len(train)
     k = min(cfg.search.objects_per_generation, n_train)
     objs = tuple(sorted(int(i) for i in rng.choice(n_train, size=k, replace=False)))
     d = state.curriculum.d
@@ -285,6 +288,7 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, s
     state.curriculum = update(prev, pop_success, cfg.curriculum)
     wall = time.perf_counter() - t0
     state.generation += 1
+    trial_log = trial_columns(designs, [train.objects[i].name for i in objs], res)
     return {
         "generation": state.generation, "d": prev.d, "p": prev.p, "next_d": state.curriculum.d,
         "next_p": state.curriculum.p, "best": float(pop_scores.max()), "mean": pop_success,
@@ -292,7 +296,34 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, n_train: int, s
         "grasp_mean": float(res.grasp[:-2].mean()), "shake_mean": float(res.shake[:-2].mean()),
         "sigma": float(es.sigma),
         "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
+    }, trial_log
+
+
+def trial_columns(designs: np.ndarray, object_names: list[str], res) -> dict:
+    """One row per simulated trial of a batch, as columns (the trial log format, docs/gen.md)."""
+    D, O, T = res.layout.shape
+    d_i, o_i, t_i = (a.ravel() for a in np.meshgrid(np.arange(D), np.arange(O), np.arange(T), indexing="ij"))
+    sc = res.scenario
+    return {
+        "design": designs[d_i].astype(np.float32),
+        "design_index": d_i.astype(np.int32),
+        "object_name": np.asarray(object_names)[o_i],
+        "trial": t_i.astype(np.int32),
+        "position": sc.position[o_i, t_i].astype(np.float32),
+        "quat": sc.quat[o_i, t_i].astype(np.float32),
+        "grasp_z": sc.grasp_z[o_i, t_i].astype(np.float32),
+        "difficulty": sc.difficulty[o_i, t_i].astype(np.float32),
+        "grasp": res.grasp[d_i, o_i, t_i],
+        "shake": res.shake[d_i, o_i, t_i],
     }
+
+
+def write_trial_log(path: Path, columns: dict) -> None:
+    import io
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **columns)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def _write_checkpoint(path: Path, state: RunState) -> None:

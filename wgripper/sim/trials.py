@@ -301,11 +301,13 @@ def run_trials(
         sim = get_simulator(sel.stop - sel.start, p.sim, device)
         sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial)
         wall += sim.run(capture=capture)
-        out["q"].append(sim.states[0].body_q.numpy())
-        out["grasp"].append(sim.grasp.numpy())
-        out["shake"].append(sim.shake.numpy())
-        out["nonfinite"].append(sim.nonfinite.numpy())
-        out["pen"].append(sim.penetration.numpy())
+        # On the CPU .numpy() is a view of Warp's memory, which the next chunk on this simulator
+        # overwrites: copy.
+        out["q"].append(sim.states[0].body_q.numpy().copy())
+        out["grasp"].append(sim.grasp.numpy().copy())
+        out["shake"].append(sim.shake.numpy().copy())
+        out["nonfinite"].append(sim.nonfinite.numpy().copy())
+        out["pen"].append(sim.penetration.numpy().copy())
     cat = {k: np.concatenate(v) for k, v in out.items()}
     q = cat["q"]
     grasp = layout.unflatten(cat["grasp"].astype(bool))

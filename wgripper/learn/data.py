@@ -1,0 +1,166 @@
+"""Datasets of (gripper, object, trial) -> (grasp, shake) for the Graph Element Network.
+
+A dataset is one ``.npz`` of columns (one row a trial) plus ``meta.json``:
+    design [N, n] float32        design vector of the trial's gripper
+    design_id [N] int32          index into the dataset's designs
+    object_id [N] int32          index into the dataset's objects (meta.json names them)
+    object_points [N, M, 3]      object surface points in trial pose, pinch frame [m], float32
+    difficulty [N] float32       shake speed d [m/s]
+    grasp, shake [N] bool        labels
+    split [N] str                'train', 'new_gripper', 'new_object' or 'new_both'
+The finger points are not stored: they are recomputed from ``design`` by the differentiable Warp path,
+so the model sees the same function of the design that refinement differentiates.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..config import get_preset
+from ..gripper.design import DesignSpace
+from ..objects.datasets import load_dataset
+from ..sim.executor import BatchRequest, make_executor
+from ..util import atomic_write_bytes, write_json
+from .points import object_cloud
+
+log = logging.getLogger(__name__)
+
+DATA_FILE = "gen_dataset.npz"
+META_FILE = "meta.json"
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """How a GEN dataset is generated."""
+
+    families: tuple[str, ...] = ("bottles", "fruits", "mugs")
+    """Object datasets whose objects are pooled (100 each: 300 objects by default)."""
+    designs: int = 64
+    """Number of gripper designs (neutral, perturbations of run designs or of neutral, random)."""
+    new_gripper_fraction: float = 0.2
+    """Share of designs held out as 'new grippers'."""
+    difficulties: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5)
+    """Shake speeds; each (design, object) pair gets one, rotating over objects and designs."""
+    object_points: int = 128
+    """Object points per trial."""
+    seed: int = 0
+    preset: str = "design"
+    workers: int = 2
+
+
+def _design_pool(cfg: DatasetConfig, space: DesignSpace, run_designs: list[np.ndarray]) -> np.ndarray:
+    """Neutral, then run designs and their perturbations, then perturbations of neutral at several scales
+    and a few uniform random designs, to span from good to hopeless grippers."""
+    rng = np.random.default_rng(cfg.seed)
+    pool = [space.neutral]
+    for u in run_designs:
+        pool.append(u)
+        pool.append(np.clip(u + rng.normal(0, 0.08, space.size), 0, 1))
+    scales = (0.05, 0.1, 0.2, 0.3)
+    while len(pool) < cfg.designs:
+        k = len(pool)
+        if k % 6 == 5:
+            pool.append(rng.uniform(0, 1, space.size))
+        else:
+            base = run_designs[k % len(run_designs)] if run_designs and k % 2 else space.neutral
+            pool.append(np.clip(base + rng.normal(0, scales[k % len(scales)], space.size), 0, 1))
+    return np.stack(pool[: cfg.designs])
+
+
+def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path] = (), progress=None) -> dict:
+    """Simulate every design on every object once (d rotating), write the dataset; returns meta."""
+    from ..gripper.io import load_design
+
+    out = Path(out)
+    space = DesignSpace()
+    run_designs = [load_design(r)[0] for r in runs]
+    designs = _design_pool(cfg, space, run_designs)
+    objects, obj_split, obj_family = [], [], []
+    for fam in cfg.families:
+        ds = load_dataset(fam)
+        objects += ds.objects
+        obj_split += list(ds.split)
+        obj_family += [fam] * len(ds)
+    rng = np.random.default_rng(cfg.seed + 1)
+    n_new = max(1, int(round(cfg.new_gripper_fraction * len(designs))))
+    new_designs = set(int(i) for i in rng.choice(np.arange(1, len(designs)), n_new, replace=False))  # neutral stays known
+    preset = get_preset(cfg.preset)
+    L = len(cfg.difficulties)
+    cols: dict[str, list] = {k: [] for k in ("design", "design_id", "object_id", "object_points", "difficulty",
+                                             "grasp", "shake", "split")}
+    chunks = [list(range(c, len(designs), L)) for c in range(L)]
+    total = len(designs) * len(objects)
+    done = 0
+    with make_executor(objects, preset, cfg.workers) as ex:
+        for c, design_ids in enumerate(chunks):
+            for level, d in enumerate(cfg.difficulties):
+                obj_ids = [o for o in range(len(objects)) if (o + c + level) % L == 0]
+                if not design_ids or not obj_ids:
+                    continue
+                seed = int.from_bytes(hashlib.sha256(f"gen/{cfg.seed}/{c}/{level}".encode()).digest()[:4], "little")
+                res = ex.evaluate(BatchRequest(designs[design_ids], tuple(obj_ids), 1, float(d), seed))
+                for j, dsg in enumerate(design_ids):
+                    for k, o in enumerate(obj_ids):
+                        cols["design"].append(designs[dsg].astype(np.float32))
+                        cols["design_id"].append(dsg)
+                        cols["object_id"].append(o)
+                        cols["object_points"].append(object_cloud(objects[o], res.scenario, k, 0, cfg.object_points, seed=o))
+                        cols["difficulty"].append(d)
+                        cols["grasp"].append(bool(res.grasp[j, k, 0]))
+                        cols["shake"].append(bool(res.shake[j, k, 0]))
+                        known_g = dsg not in new_designs
+                        known_o = obj_split[o] == "train"
+                        cols["split"].append({(True, True): "train", (False, True): "new_gripper",
+                                              (True, False): "new_object", (False, False): "new_both"}[(known_g, known_o)])
+                done += len(design_ids) * len(obj_ids)
+                if progress is not None:
+                    progress(done, total)
+    arrays = {k: np.asarray(v) for k, v in cols.items()}
+    arrays["difficulty"] = arrays["difficulty"].astype(np.float32)
+    write_columns(out / DATA_FILE, arrays)
+    meta = {
+        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.__dict__.items()},
+        "objects": [o.name for o in objects], "object_family": obj_family, "object_split": obj_split,
+        "designs": designs.tolist(), "new_designs": sorted(new_designs), "runs": [str(r) for r in runs],
+        "rows": int(len(arrays["grasp"])),
+        "label_rates": {s: {"grasp": float(arrays["grasp"][arrays["split"] == s].mean()),
+                            "shake": float(arrays["shake"][arrays["split"] == s].mean()),
+                            "rows": int((arrays["split"] == s).sum())}
+                        for s in ("train", "new_gripper", "new_object", "new_both") if (arrays["split"] == s).any()},
+    }
+    write_json(out / META_FILE, meta)
+    return meta
+
+
+def write_columns(path: Path, arrays: dict) -> None:
+    import io
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_columns(path: str | Path) -> dict[str, np.ndarray]:
+    """A dataset's columns; the file is read without pickle."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / DATA_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"GEN dataset {path} does not exist (make one with 'wgripper gen dataset')")
+    with np.load(path, allow_pickle=False) as f:
+        data = {k: f[k] for k in f.files}
+    missing = {"design", "object_points", "difficulty", "grasp", "shake", "split"} - set(data)
+    if missing:
+        raise ValueError(f"GEN dataset {path} lacks column(s) {sorted(missing)}")
+    return data
+
+
+def read_meta(path: str | Path) -> dict:
+    path = Path(path)
+    return json.loads((path / META_FILE if path.is_dir() else path.parent / META_FILE).read_text())

@@ -1,0 +1,115 @@
+"""Graph Element Network (Alet et al., ICML 2019) in 3-D, and a point-set (DeepSets) baseline.
+
+GEN: a grid of nodes over the grasp region. Input points (fingers and object, with a body flag) are
+encoded by an MLP and written onto the nodes by attention, soft nearest neighbours
+``softmax_nodes(-exp(s) * |x - p|^2)`` with a learnable log-sharpness s (notes/GEN.md); message passing
+runs over the grid edges with residual updates and LayerNorm; the node states are read by the same
+attention at query points around the pinch centre and an MLP (with the difficulty d) gives the logits
+of grasp and shake. Node positions are an ``nn.Parameter`` of their own (``node_pos``), so they can be
+adapted while every weight stays frozen.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import torch
+from torch import nn
+
+REGION = ((-0.075, 0.075), (-0.05, 0.05), (-0.07, 0.07))
+"""Grasp region in the pinch frame [m] (x, y, z): both fingers open and the object around the pinch."""
+
+
+def mlp(sizes: list[int], final_act: bool = False) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2 or final_act:
+            layers.append(nn.SiLU())
+    return nn.Sequential(*layers)
+
+
+def grid_nodes(shape: tuple[int, int, int], region=REGION) -> tuple[torch.Tensor, torch.Tensor]:
+    """Node positions [N, 3] of a regular grid and its 6-neighbour edges [2, E] (both directions)."""
+    axes = [torch.linspace(lo, hi, n) if n > 1 else torch.tensor([(lo + hi) / 2]) for (lo, hi), n in zip(region, shape)]
+    pos = torch.stack(torch.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    index = torch.arange(pos.shape[0]).reshape(shape)
+    src, dst = [], []
+    for axis in range(3):
+        a = index.narrow(axis, 0, shape[axis] - 1).reshape(-1)
+        b = index.narrow(axis, 1, shape[axis] - 1).reshape(-1)
+        src += [a, b]
+        dst += [b, a]
+    return pos, torch.stack([torch.cat(src), torch.cat(dst)])
+
+
+def soft_nn_weights(x: torch.Tensor, nodes: torch.Tensor, log_sharpness: torch.Tensor) -> torch.Tensor:
+    """Attention of points x [..., P, 3] on nodes [N, 3]: softmax over nodes, shape [..., P, N]."""
+    d2 = ((x.unsqueeze(-2) - nodes) ** 2).sum(-1)
+    return torch.softmax(-torch.exp(log_sharpness) * d2, dim=-1)
+
+
+class GEN(nn.Module):
+    """Graph Element Network: point clouds -> (grasp logit, shake logit)."""
+
+    def __init__(self, grid: tuple[int, int, int] = (4, 3, 5), hidden: int = 64, steps: int = 4,
+                 flags: int = 3, queries: int = 5, node_noise: float = 0.0, seed: int = 0) -> None:
+        super().__init__()
+        pos, edges = grid_nodes(grid)
+        if node_noise > 0:
+            g = torch.Generator().manual_seed(seed)
+            span = torch.tensor([hi - lo for lo, hi in REGION])
+            pos = pos + node_noise / max(grid) * span * torch.randn(pos.shape, generator=g)
+        self.node_pos = nn.Parameter(pos)
+        self.register_buffer("edges", edges)
+        spacing = min((hi - lo) / max(n - 1, 1) for (lo, hi), n in zip(REGION, grid))
+        self.log_sharpness = nn.Parameter(torch.tensor(math.log(1.0 / spacing**2)))
+        self.flags = flags
+        self.encoder = mlp([3 + flags, hidden, hidden])
+        self.message = mlp([2 * hidden + 3, hidden, hidden])
+        self.update = mlp([2 * hidden, hidden, hidden])
+        self.norm = nn.LayerNorm(hidden)
+        self.steps = steps
+        q = torch.tensor(list(itertools.product((-0.02, 0.02), (0.0,), (-0.02, 0.02))) + [(0.0, 0.0, 0.0)])[:queries]
+        self.register_buffer("query_pos", q.float())
+        self.decoder = mlp([hidden * q.shape[0] + 2, hidden, hidden, 2])
+
+    def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
+        """points [B, P, 3] (pinch frame, m), flags [B, P] int, difficulty [B] (m/s) -> logits [B, 2]."""
+        onehot = nn.functional.one_hot(flags, self.flags).float()
+        enc = self.encoder(torch.cat([points / 0.05, onehot], -1))  # [B, P, H]
+        w = soft_nn_weights(points, self.node_pos, self.log_sharpness)  # [B, P, N]
+        mass = w.sum(1)  # [B, N]
+        h = torch.einsum("bpn,bph->bnh", w, enc) / (mass.unsqueeze(-1) + 1.0)
+        src, dst = self.edges
+        rel = (self.node_pos[src] - self.node_pos[dst]) / 0.05
+        deg = torch.zeros(self.node_pos.shape[0], device=h.device).index_add_(0, dst, torch.ones_like(dst, dtype=h.dtype))
+        for _ in range(self.steps):
+            msg = self.message(torch.cat([h[:, src], h[:, dst], rel.expand(h.shape[0], -1, -1)], -1))
+            agg = torch.zeros_like(h).index_add_(1, dst, msg) / deg.clamp(min=1).unsqueeze(-1)
+            h = self.norm(h + self.update(torch.cat([h, agg], -1)))
+        rq = soft_nn_weights(self.query_pos, self.node_pos, self.log_sharpness)  # [Q, N]
+        read = torch.einsum("qn,bnh->bqh", rq, h).flatten(1)
+        # The fraction of input mass near the pinch tells the decoder how much object is in reach.
+        near = torch.einsum("qn,bn->b", rq, mass).unsqueeze(-1) / points.shape[1]
+        return self.decoder(torch.cat([read, torch.log1p(near), difficulty.unsqueeze(-1)], -1))
+
+
+class DeepSets(nn.Module):
+    """Point-set baseline without a mesh: per-point MLP, mean and max pooling, MLP with d."""
+
+    def __init__(self, hidden: int = 64, flags: int = 3) -> None:
+        super().__init__()
+        self.flags = flags
+        self.phi = mlp([3 + flags, hidden, hidden, hidden])
+        self.rho = mlp([2 * hidden + 1, hidden, hidden, 2])
+
+    def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
+        onehot = nn.functional.one_hot(flags, self.flags).float()
+        f = self.phi(torch.cat([points / 0.05, onehot], -1))
+        pooled = torch.cat([f.mean(1), f.max(1).values], -1)
+        return self.rho(torch.cat([pooled, difficulty.unsqueeze(-1)], -1))
+
+
+MODELS = {"gen": GEN, "deepsets": DeepSets}

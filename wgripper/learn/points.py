@@ -1,0 +1,79 @@
+"""Point clouds for the learned model: finger surfaces (Warp, differentiable) and objects in trial pose.
+
+Frame: the pinch frame, origin at the pinch centre at grasp time (midpoint between the neutral pads,
+4 cm below the palm centre), axes as the gripper's (x closing, z up), fingers fully open.
+
+Finger points come from ``kernels.finger_points`` through ``FingerPoints``, a torch.autograd.Function:
+the control heights and the output points are shared between Warp and torch (``wp.from_torch`` /
+``wp.to_torch``, no copies), and backward runs the kernel's adjoint on a Warp tape.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+from ..gripper.design import FINGER_DROP, FINGER_HEIGHT, FINGER_WIDTH, DesignSpace
+from ..objects.mesh import PreparedObject
+from ..sim.scenario import Scenario
+
+FLAG_LEFT, FLAG_RIGHT, FLAG_OBJECT = 0, 1, 2
+"""Body flag of each point: which body it lies on."""
+
+
+def pad_samples(nv: int = 8, nw: int = 12) -> np.ndarray:
+    """A regular (v, w) grid over the pad [m], shape [nv * nw, 2], float32."""
+    v = np.linspace(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, nv)
+    w = np.linspace(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, nw)
+    V, W = np.meshgrid(v, w, indexing="ij")
+    return np.stack([V.ravel(), W.ravel()], 1).astype(np.float32)
+
+
+class FingerPoints(torch.autograd.Function):
+    """control [D, 2, 5, 5] (torch, metres) -> finger points [D, 2 S, 3] in the pinch frame."""
+
+    @staticmethod
+    def forward(ctx, control: torch.Tensor, pad_vw: torch.Tensor) -> torch.Tensor:
+        from ..kernels import finger_points
+
+        device = wp.device_from_torch(control.device)
+        ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32, requires_grad=True)
+        ctx.pad = wp.from_torch(pad_vw.float().contiguous(), dtype=wp.vec2)
+        D, S = control.shape[0], pad_vw.shape[0]
+        ctx.points = wp.zeros((D, 2 * S, 1), dtype=wp.vec3, device=device, requires_grad=True)
+        ctx.tape = wp.Tape()
+        with ctx.tape:
+            finger_points.launch_sample(ctx.control, ctx.pad, ctx.points)
+        return wp.to_torch(ctx.points).reshape(D, 2 * S, 3)
+
+    @staticmethod
+    def backward(ctx, grad_points: torch.Tensor):
+        D, P, _ = grad_points.shape
+        ctx.points.grad = wp.from_torch(grad_points.float().contiguous().reshape(D, P, 1, 3), dtype=wp.vec3)
+        ctx.tape.backward()
+        grad = wp.to_torch(ctx.control.grad).clone()
+        ctx.tape.zero()
+        return grad, None
+
+
+def finger_cloud(u: torch.Tensor, space: DesignSpace, pad_vw: torch.Tensor) -> torch.Tensor:
+    """Finger surface points [D, 2 S, 3] of designs u [D, n] (differentiable in u)."""
+    control = space.to_control(u)
+    return FingerPoints.apply(control.float(), pad_vw)
+
+
+def finger_flags(samples: int) -> np.ndarray:
+    """Body flags of a finger cloud: S left then S right, shape [2 S], int64."""
+    return np.concatenate([np.full(samples, FLAG_LEFT), np.full(samples, FLAG_RIGHT)])
+
+
+def object_cloud(obj: PreparedObject, scenario: Scenario, o: int, t: int, count: int, seed: int = 0) -> np.ndarray:
+    """Object surface points in trial (o, t)'s initial pose, in the pinch frame at grasp [m], [count, 3]."""
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_quat(scenario.quat[o, t]).as_matrix()
+    pts = obj.points.astype(np.float64) @ R.T + scenario.position[o, t]
+    pinch = np.array([0.0, 0.0, scenario.grasp_z[o, t] - FINGER_DROP])
+    idx = np.random.default_rng(seed).choice(len(pts), count, replace=len(pts) < count)
+    return (pts[idx] - pinch).astype(np.float32)

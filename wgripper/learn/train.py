@@ -1,0 +1,265 @@
+"""Training, evaluation and node-position adaptation of the grasp-success models.
+
+Model directory: ``model.pt`` (a state dict, loaded with ``weights_only=True``), ``model.json`` (the
+architecture), ``report.json`` (metrics per split beside the baselines) and ``curves.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..gripper.design import DesignSpace
+from ..util import atomic_write_bytes, write_json
+from .data import load_columns
+from .gen import MODELS
+from .points import FLAG_OBJECT, finger_cloud, finger_flags, pad_samples
+
+log = logging.getLogger(__name__)
+
+SPLITS = ("train", "val", "new_gripper", "new_object")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    model: str = "gen"
+    """'gen' or 'deepsets'."""
+    epochs: int = 12
+    batch: int = 64
+    lr: float = 1e-3
+    """Adam learning rate of the weights (GEN: 3e-3 in the original; lower is steadier here)."""
+    lr_nodes: float = 3e-4
+    """Adam learning rate of the node positions (notes/GEN.md)."""
+    hidden: int = 64
+    steps: int = 4
+    val_fraction: float = 0.1
+    seed: int = 0
+    threads: int = 2
+
+
+class Batches:
+    """Tensors of a dataset: finger clouds per design (Warp path, computed once) + object clouds per row."""
+
+    def __init__(self, data: dict[str, np.ndarray], pad_shape=(8, 12)) -> None:
+        self.pad = torch.tensor(pad_samples(*pad_shape))
+        designs, inverse = np.unique(data["design"], axis=0, return_inverse=True)
+        self.design_index = torch.tensor(inverse.ravel(), dtype=torch.long)
+        with torch.no_grad():
+            self.fingers = finger_cloud(torch.tensor(designs, dtype=torch.float32), DesignSpace(), self.pad)
+        self.objects = torch.tensor(data["object_points"], dtype=torch.float32)
+        self.d = torch.tensor(data["difficulty"], dtype=torch.float32)
+        self.y = torch.tensor(np.stack([data["grasp"], data["shake"]], 1), dtype=torch.float32)
+        S2, M = self.fingers.shape[1], self.objects.shape[1]
+        self.flags = torch.tensor(np.concatenate([finger_flags(S2 // 2), np.full(M, FLAG_OBJECT)]), dtype=torch.long)
+
+    def get(self, idx: torch.Tensor):
+        pts = torch.cat([self.fingers[self.design_index[idx]], self.objects[idx]], 1)
+        return pts, self.flags.expand(len(idx), -1), self.d[idx], self.y[idx]
+
+
+def split_indices(data: dict[str, np.ndarray], val_fraction: float, seed: int) -> dict[str, np.ndarray]:
+    """Row indices of each split; 'val' is a random share of 'train' rows used to pick the epoch."""
+    split = data["split"]
+    train = np.nonzero(split == "train")[0]
+    rng = np.random.default_rng(seed)
+    rng.shuffle(train)
+    n_val = int(len(train) * val_fraction)
+    return {"train": np.sort(train[n_val:]), "val": np.sort(train[:n_val]),
+            "new_gripper": np.nonzero(split == "new_gripper")[0], "new_object": np.nonzero(split == "new_object")[0]}
+
+
+def predict(model, batches: Batches, idx: np.ndarray, batch: int = 256) -> np.ndarray:
+    """Probabilities [len(idx), 2] of grasp and shake."""
+    model.eval()
+    out = []
+    with torch.no_grad():
+        for s in range(0, len(idx), batch):
+            pts, fl, d, _ = batches.get(torch.as_tensor(idx[s:s + batch]))
+            out.append(torch.sigmoid(model(pts, fl, d)))
+    return torch.cat(out).numpy() if out else np.zeros((0, 2))
+
+
+def roc_auc(y: np.ndarray, p: np.ndarray) -> float:
+    """Area under the ROC curve (Mann-Whitney U with ties averaged); NaN with one class only."""
+    y = y.astype(bool)
+    n_pos, n_neg = int(y.sum()), int((~y).sum())
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    from scipy.stats import rankdata
+
+    ranks = rankdata(p)
+    return float((ranks[y].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10) -> dict:
+    """Accuracy, balanced accuracy, ROC AUC and expected calibration error of one binary label."""
+    y = y.astype(bool)
+    pred = p >= 0.5
+    tpr = pred[y].mean() if y.any() else float("nan")
+    tnr = (~pred[~y]).mean() if (~y).any() else float("nan")
+    edges = np.linspace(0, 1, bins + 1)
+    which = np.clip(np.digitize(p, edges) - 1, 0, bins - 1)
+    ece = sum(abs(p[which == b].mean() - y[which == b].mean()) * (which == b).mean() for b in range(bins) if (which == b).any())
+    return {"accuracy": float((pred == y).mean()), "balanced_accuracy": float(np.nanmean([tpr, tnr])),
+            "auc": roc_auc(y, p), "ece": float(ece), "positive_rate": float(y.mean()), "n": int(len(y))}
+
+
+def evaluate(model, batches: Batches, splits: dict[str, np.ndarray]) -> dict:
+    out = {}
+    for name, idx in splits.items():
+        if len(idx) == 0:
+            continue
+        p = predict(model, batches, idx)
+        y = batches.y[idx].numpy()
+        out[name] = {"grasp": metrics(y[:, 0], p[:, 0]), "shake": metrics(y[:, 1], p[:, 1])}
+    return out
+
+
+def base_rate_report(batches: Batches, splits: dict[str, np.ndarray]) -> dict:
+    """The base-rate baseline: predict the training split's positive rate for everyone."""
+    rate = batches.y[splits["train"]].mean(0).numpy()
+    out = {}
+    for name, idx in splits.items():
+        if len(idx) == 0:
+            continue
+        y = batches.y[idx].numpy()
+        out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j])) for j, k in enumerate(("grasp", "shake"))}
+    return out
+
+
+def build_model(cfg: TrainConfig):
+    torch.manual_seed(cfg.seed)
+    if cfg.model == "gen":
+        return MODELS["gen"](hidden=cfg.hidden, steps=cfg.steps, seed=cfg.seed)
+    if cfg.model == "deepsets":
+        return MODELS["deepsets"](hidden=cfg.hidden)
+    raise ValueError(f"model must be 'gen' or 'deepsets', got {cfg.model!r}")
+
+
+def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: bool = True) -> dict:
+    """Train one model on a dataset; keeps the epoch with the best validation loss; writes the model dir."""
+    from tqdm import tqdm
+
+    torch.set_num_threads(cfg.threads)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = load_columns(data_dir)
+    batches = Batches(data)
+    splits = split_indices(data, cfg.val_fraction, cfg.seed)
+    model = build_model(cfg)
+    node_params = [model.node_pos] if hasattr(model, "node_pos") else []
+    other = [p for p in model.parameters() if all(p is not q for q in node_params)]
+    groups = [{"params": other, "lr": cfg.lr}] + ([{"params": node_params, "lr": cfg.lr_nodes}] if node_params else [])
+    opt = torch.optim.Adam(groups)
+    lossf = torch.nn.BCEWithLogitsLoss()
+    rng = np.random.default_rng(cfg.seed)
+    history, best, best_state = [], float("inf"), None
+    t0 = time.perf_counter()
+    train_idx = splits["train"]
+    bar = tqdm(range(cfg.epochs), desc=f"train {cfg.model}", disable=not progress)
+    for epoch in bar:
+        model.train()
+        order = rng.permutation(train_idx)
+        total = 0.0
+        for s in range(0, len(order), cfg.batch):
+            pts, fl, d, y = batches.get(torch.as_tensor(order[s:s + cfg.batch]))
+            loss = lossf(model(pts, fl, d), y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss) * len(y)
+        val_idx = torch.as_tensor(splits["val"])
+        with torch.no_grad():
+            model.eval()
+            pts, fl, d, y = batches.get(val_idx)
+            val = float(lossf(model(pts, fl, d), y))
+        history.append({"epoch": epoch + 1, "train_loss": total / len(order), "val_loss": val,
+                        "wall_s": time.perf_counter() - t0})
+        bar.set_postfix(train=f"{total / len(order):.3f}", val=f"{val:.3f}")
+        if val < best:
+            best = val
+            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+            save_model(model, cfg, out)
+    model.load_state_dict(best_state)
+    wall = time.perf_counter() - t0
+    report = {"config": asdict(cfg), "train_rows": int(len(train_idx)), "wall_s": wall, "history": history,
+              "metrics": evaluate(model, batches, splits)}
+    write_json(out / "report.json", report)
+    _curves(out / "curves.png", history)
+    return report
+
+
+def save_model(model, cfg: TrainConfig, out: Path) -> None:
+    import io
+
+    buf = io.BytesIO()
+    torch.save(model.state_dict(), buf)
+    atomic_write_bytes(out / "model.pt", buf.getvalue())
+    write_json(out / "model.json", asdict(cfg))
+
+
+def load_model(model_dir: str | Path):
+    """(model, config) from a model directory; the weights are loaded with weights_only=True."""
+    model_dir = Path(model_dir)
+    if not (model_dir / "model.pt").is_file():
+        raise FileNotFoundError(f"{model_dir}: no model.pt (train one with 'wgripper gen train')")
+    cfg = TrainConfig(**json.loads((model_dir / "model.json").read_text()))
+    model = build_model(cfg)
+    model.load_state_dict(torch.load(model_dir / "model.pt", weights_only=True))
+    return model, cfg
+
+
+def adapt_nodes(model, batches: Batches, idx: np.ndarray, steps: int = 100, lr: float = 3e-3, seed: int = 0,
+                batch: int = 64) -> list[float]:
+    """GEN's meta-learning step: update only the node positions (weights frozen) on a few labelled rows."""
+    if not hasattr(model, "node_pos"):
+        raise ValueError("only a GEN has node positions to adapt")
+    for p in model.parameters():
+        p.requires_grad_(False)
+    model.node_pos.requires_grad_(True)
+    opt = torch.optim.Adam([model.node_pos], lr=lr)
+    lossf = torch.nn.BCEWithLogitsLoss()
+    rng = np.random.default_rng(seed)
+    losses = []
+    from .gen import REGION
+
+    lo = torch.tensor([r[0] for r in REGION])
+    hi = torch.tensor([r[1] for r in REGION])
+    model.train()
+    for _ in range(steps):
+        sel = torch.as_tensor(rng.choice(idx, min(batch, len(idx)), replace=False))
+        pts, fl, d, y = batches.get(sel)
+        loss = lossf(model(pts, fl, d), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        with torch.no_grad():
+            model.node_pos.copy_(torch.max(torch.min(model.node_pos, hi), lo))  # stay in the domain
+        losses.append(float(loss))
+    for p in model.parameters():
+        p.requires_grad_(True)
+    return losses
+
+
+def _curves(path: Path, history: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3), dpi=110)
+    ax.plot([h["epoch"] for h in history], [h["train_loss"] for h in history], label="train")
+    ax.plot([h["epoch"] for h in history], [h["val_loss"] for h in history], label="validation")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("BCE (grasp + shake)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
