@@ -42,8 +42,11 @@ def _parser() -> argparse.ArgumentParser:
     from .export.cli import add_export_parser
     from .search.cli import add_design_parser
 
+    from .learn.cli import add_gen_parser
+
     add_design_parser(sub)
     add_export_parser(sub)
+    add_gen_parser(sub)
 
     return p
 

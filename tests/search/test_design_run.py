@@ -48,3 +48,16 @@ def test_bad_input_fails_before_simulation(tmp_path):
     assert not (tmp_path / "x").exists()
     with pytest.raises(ValueError, match="workers"):
         DesignRunConfig(workers=0)
+
+
+def test_run_on_ray_resumes_and_matches_the_local_run(tmp_path):
+    pytest.importorskip("ray")
+    import dataclasses
+
+    local = tmp_path / "local"
+    run_design(CFG, local, evaluate=False)
+    on_ray = dataclasses.replace(CFG, executor="ray", workers=2)
+    ray_dir = tmp_path / "ray"
+    run_design(on_ray, ray_dir, stop_after=1, evaluate=False)
+    run_design(on_ray, ray_dir, resume=True, evaluate=False)
+    assert _records(ray_dir) == _records(local)

@@ -49,8 +49,14 @@ class DatasetConfig:
     """Shake speeds; each (design, object) pair gets one, rotating over objects and designs."""
     object_points: int = 128
     """Object points per trial."""
+    objects_per_family: int = 100
+    """Objects taken from each family (the first ones; split i % 5 == 4 as in the datasets)."""
     seed: int = 0
     preset: str = "design"
+    overrides: tuple[tuple[str, float], ...] = ()
+    """Physics changes against the preset, e.g. (("grip_force", 6.0),): a shifted "reality"."""
+    design_list: tuple[int, ...] = ()
+    """If set, simulate only these indices of the design pool (e.g. known grippers for adaptation)."""
     workers: int = 2
 
 
@@ -83,19 +89,20 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     designs = _design_pool(cfg, space, run_designs)
     objects, obj_split, obj_family = [], [], []
     for fam in cfg.families:
-        ds = load_dataset(fam)
+        ds = load_dataset(fam, count=cfg.objects_per_family)
         objects += ds.objects
         obj_split += list(ds.split)
         obj_family += [fam] * len(ds)
     rng = np.random.default_rng(cfg.seed + 1)
     n_new = max(1, int(round(cfg.new_gripper_fraction * len(designs))))
     new_designs = set(int(i) for i in rng.choice(np.arange(1, len(designs)), n_new, replace=False))  # neutral stays known
-    preset = get_preset(cfg.preset)
+    preset = get_preset(cfg.preset, **dict(cfg.overrides))
     L = len(cfg.difficulties)
     cols: dict[str, list] = {k: [] for k in ("design", "design_id", "object_id", "object_points", "difficulty",
                                              "grasp", "shake", "split")}
-    chunks = [list(range(c, len(designs), L)) for c in range(L)]
-    total = len(designs) * len(objects)
+    chosen = list(cfg.design_list) if cfg.design_list else list(range(len(designs)))
+    chunks = [chosen[c::L] for c in range(L)]
+    total = len(chosen) * len(objects)
     done = 0
     with make_executor(objects, preset, cfg.workers) as ex:
         for c, design_ids in enumerate(chunks):
@@ -126,6 +133,7 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     write_columns(out / DATA_FILE, arrays)
     meta = {
         "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.__dict__.items()},
+        "physics": dict(cfg.overrides),
         "objects": [o.name for o in objects], "object_family": obj_family, "object_split": obj_split,
         "designs": designs.tolist(), "new_designs": sorted(new_designs), "runs": [str(r) for r in runs],
         "rows": int(len(arrays["grasp"])),

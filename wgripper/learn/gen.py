@@ -84,7 +84,8 @@ class GEN(nn.Module):
         h = torch.einsum("bpn,bph->bnh", w, enc) / (mass.unsqueeze(-1) + 1.0)
         src, dst = self.edges
         rel = (self.node_pos[src] - self.node_pos[dst]) / 0.05
-        deg = torch.zeros(self.node_pos.shape[0], device=h.device).index_add_(0, dst, torch.ones_like(dst, dtype=h.dtype))
+        deg = torch.zeros(self.node_pos.shape[0], device=h.device, dtype=h.dtype).index_add_(
+            0, dst, torch.ones_like(dst, dtype=h.dtype))
         for _ in range(self.steps):
             msg = self.message(torch.cat([h[:, src], h[:, dst], rel.expand(h.shape[0], -1, -1)], -1))
             agg = torch.zeros_like(h).index_add_(1, dst, msg) / deg.clamp(min=1).unsqueeze(-1)

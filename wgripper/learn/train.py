@@ -173,7 +173,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
             opt.zero_grad()
             loss.backward()
             opt.step()
-            total += float(loss) * len(y)
+            total += float(loss.detach()) * len(y)
         val_idx = torch.as_tensor(splits["val"])
         with torch.no_grad():
             model.eval()

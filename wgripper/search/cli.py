@@ -24,6 +24,9 @@ def add_design_parser(sub) -> None:
     d.add_argument("--config", default=None, help="TOML file with DesignRunConfig fields; flags override it")
     d.add_argument("--seed", type=int, default=None, help="seed of CMA-ES and the trials (default 0)")
     d.add_argument("--workers", type=int, default=None, help="worker processes, one core each (default 2)")
+    d.add_argument("--executor", default=None, choices=["auto", "inprocess", "process", "ray"],
+                   help="how trials are spread over workers (default auto)")
+    d.add_argument("--address", default=None, help="Ray cluster address ('auto' joins this node's cluster)")
     d.add_argument("--target-difficulty", type=float, default=None, help="D: shake speed to design for [m/s] (default 1.0)")
     d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
     d.add_argument("--generations", type=int, default=None, help="override the budget's generation count")
@@ -53,6 +56,11 @@ def build_config(args: argparse.Namespace):
         kw["workers"] = args.workers
     if args.count is not None:
         kw["dataset_count"] = args.count
+    if args.executor is not None:
+        kw["executor"] = args.executor
+    if args.address is not None:
+        kw["ray_address"] = args.address
+        kw.setdefault("executor", "ray")
     search = cfg.search if args.budget is None else BUDGETS[args.budget]
     if args.generations is not None:
         search = dataclasses.replace(search, generations=args.generations)

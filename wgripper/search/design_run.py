@@ -116,7 +116,11 @@ class DesignRunConfig:
     preset: str = "design"
     """Protocol preset."""
     workers: int = 2
-    """Worker processes for evaluation (one core each)."""
+    """Workers for evaluation (one core each): processes, or Ray actors with executor = 'ray'."""
+    executor: str = "auto"
+    """'auto' (in-process for 1 worker, else processes), 'inprocess', 'process' or 'ray'."""
+    ray_address: str = ""
+    """Ray cluster to join ('auto' = the one this node belongs to); empty starts a local one."""
     search: SearchConfig = field(default_factory=lambda: BUDGETS["default"])
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
@@ -126,6 +130,10 @@ class DesignRunConfig:
             raise ValueError(f"preset must be 'design' or 'bench', got {self.preset!r}")
         if not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        from ..sim.executor import EXECUTORS
+
+        if self.executor not in EXECUTORS:
+            raise ValueError(f"executor must be one of {EXECUTORS}, got {self.executor!r}")
         if not isinstance(self.dataset_count, int) or self.dataset_count < 0:
             raise ValueError(f"dataset_count must be >= 0, got {self.dataset_count!r}")
 
@@ -218,7 +226,7 @@ def run_design(
         atomic_write_text(out / CONFIG, cfg.to_toml())
         state = _new_state(cfg, space)
 
-    executor = make_executor(train.objects, preset, cfg.workers)
+    executor = make_executor(train.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address)
     done_this_call = 0
     interrupted = False
     try:
@@ -344,7 +352,7 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset) -
     if np.array_equal(mean, state.incumbent):
         return state
     seed = generation_seed(cfg.seed, 10**6)
-    with make_executor(train.objects, preset, cfg.workers) as ex:
+    with make_executor(train.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
         res = ex.evaluate(BatchRequest(np.stack([state.incumbent, mean]), tuple(range(len(train))),
                                        cfg.search.trials_per_object, cfg.curriculum.target, seed))
     s_inc, s_mean = res.score.mean(axis=(1, 2))
@@ -362,7 +370,7 @@ def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset
     D = cfg.curriculum.target
     seed = cfg.seed + cfg.evaluation.seed_offset
     designs = np.stack([space.neutral, state.incumbent])
-    with make_executor(test.objects, preset, cfg.workers) as ex:
+    with make_executor(test.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
         res = ex.evaluate(BatchRequest(designs, tuple(range(len(test))), cfg.evaluation.trials_per_object, D, seed))
     method = "cl" if cfg.curriculum.enabled else "es"
     return {

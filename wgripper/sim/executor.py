@@ -113,11 +113,23 @@ class ProcessExecutor:
         self.close()
 
 
+EXECUTORS = ("auto", "inprocess", "process", "ray")
+
+
 def make_executor(
-    objects: list[PreparedObject], preset: Preset, workers: int = 1, device: str | None = None
-) -> InProcessExecutor | ProcessExecutor:
-    """In-process for one worker, else a process pool."""
-    if workers <= 1:
+    objects: list[PreparedObject], preset: Preset, workers: int = 1, device: str | None = None,
+    kind: str = "auto", address: str | None = None,
+):
+    """An executor: 'inprocess', 'process' (local worker processes), 'ray' (a Ray cluster; ``address``
+    joins an existing one, e.g. 'auto', else a local one is started), or 'auto' (in-process for one
+    worker, else processes)."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
+    if kind == "ray":
+        from .ray_executor import RayExecutor
+
+        return RayExecutor(objects, preset, workers, address=address or None, device=device)
+    if kind == "inprocess" or (kind == "auto" and workers <= 1):
         return InProcessExecutor(objects, preset, device)
     return ProcessExecutor(objects, preset, workers, device)
 

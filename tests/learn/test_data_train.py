@@ -1,0 +1,42 @@
+import json
+
+import numpy as np
+import pytest
+
+from wgripper.learn.data import DatasetConfig, generate_dataset, load_columns
+from wgripper.learn.train import TrainConfig, load_model, train
+
+
+@pytest.fixture(scope="module")
+def small_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("gen")
+    meta = generate_dataset(DatasetConfig(families=("mugs",), designs=8, objects_per_family=10, workers=1), out)
+    return out, meta
+
+
+def test_dataset_columns_and_splits(small_dataset):
+    out, meta = small_dataset
+    data = load_columns(out)
+    n = len(data["grasp"])
+    assert n == meta["rows"] == 8 * 10
+    assert data["design"].shape == (n, 50) and data["object_points"].shape == (n, 128, 3)
+    assert set(np.unique(data["split"])) <= {"train", "new_gripper", "new_object", "new_both"}
+    assert {"train", "new_gripper", "new_object"} <= set(np.unique(data["split"]))
+    # Held-out designs never appear in the train split.
+    new = set(meta["new_designs"])
+    assert not any(d in new for d in data["design_id"][data["split"] == "train"])
+
+
+def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path):
+    out, _ = small_dataset
+    rep = train(TrainConfig(epochs=1, hidden=16, steps=1), out, tmp_path / "m", progress=False)
+    assert {"new_gripper", "new_object"} <= set(rep["metrics"])
+    model, cfg = load_model(tmp_path / "m")
+    assert cfg.hidden == 16 and (tmp_path / "m" / "curves.png").is_file()
+    saved = json.loads((tmp_path / "m" / "report.json").read_text())
+    assert saved["train_rows"] == rep["train_rows"]
+
+
+def test_missing_dataset_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="gen dataset"):
+        load_columns(tmp_path)

@@ -1,0 +1,110 @@
+"""``wgripper gen``: datasets, training, evaluation and adaptation of the grasp-success models."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_gen_parser(sub) -> None:
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    g = sub.add_parser("gen", help="Graph Element Network: dataset, train, eval", formatter_class=fmt)
+    gsub = g.add_subparsers(dest="gen_command", required=True)
+
+    d = gsub.add_parser("dataset", help="simulate (gripper, object) trials into a GEN dataset", formatter_class=fmt)
+    d.add_argument("--out", required=True, help="dataset folder")
+    d.add_argument("--families", default="bottles,mugs,chairs", help="object datasets pooled")
+    d.add_argument("--objects-per-family", type=int, default=100)
+    d.add_argument("--designs", type=int, default=64, help="gripper designs")
+    d.add_argument("--runs", nargs="*", default=[], help="design-run folders whose best designs seed the pool")
+    d.add_argument("--physics", default="", help="shifted physics, e.g. 'grip_force=6,mu=0.3'")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--workers", type=int, default=2)
+    d.set_defaults(func=cmd_dataset)
+
+    t = gsub.add_parser("train", help="train a GEN (or the DeepSets baseline)", formatter_class=fmt)
+    t.add_argument("--data", required=True)
+    t.add_argument("--out", required=True, help="model folder")
+    t.add_argument("--model", default="gen", choices=["gen", "deepsets"])
+    t.add_argument("--epochs", type=int, default=12)
+    t.add_argument("--seed", type=int, default=0)
+    t.set_defaults(func=cmd_train)
+
+    e = gsub.add_parser("eval", help="metrics of a model on a dataset's splits, beside the base rate", formatter_class=fmt)
+    e.add_argument("--model", required=True)
+    e.add_argument("--data", required=True)
+    e.add_argument("--out", default=None, help="JSON path (default MODEL/eval.json)")
+    e.set_defaults(func=cmd_eval)
+
+
+def parse_physics(text: str) -> tuple[tuple[str, float], ...]:
+    out = []
+    for part in [p for p in text.split(",") if p.strip()]:
+        if "=" not in part:
+            raise ValueError(f"--physics expects NAME=VALUE pairs, got {part!r}")
+        k, v = part.split("=", 1)
+        try:
+            out.append((k.strip(), float(v)))
+        except ValueError:
+            raise ValueError(f"--physics {k.strip()} must be a number, got {v!r}") from None
+    return tuple(out)
+
+
+def cmd_dataset(args) -> int:
+    from tqdm import tqdm
+
+    from ..config import get_preset
+    from .data import DatasetConfig, generate_dataset
+
+    physics = parse_physics(args.physics)
+    get_preset("design", **dict(physics))  # validate before simulating
+    cfg = DatasetConfig(families=tuple(f for f in args.families.split(",") if f), designs=args.designs,
+                        objects_per_family=args.objects_per_family, seed=args.seed, overrides=physics,
+                        workers=args.workers)
+    bar = tqdm(total=1, desc="simulating", unit="trial")
+
+    def progress(done, total):
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    meta = generate_dataset(cfg, args.out, runs=args.runs, progress=progress)
+    bar.close()
+    print(json.dumps(meta["label_rates"], indent=2))
+    print(f"wrote {meta['rows']} trials to {args.out}")
+    return 0
+
+
+def cmd_train(args) -> int:
+    from .train import TrainConfig, train
+
+    rep = train(TrainConfig(model=args.model, epochs=args.epochs, seed=args.seed), args.data, args.out)
+    _print_metrics(rep["metrics"])
+    print(f"trained on {rep['train_rows']} trials in {rep['wall_s']:.0f} s; model in {args.out}")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from ..util import write_json
+    from .data import load_columns
+    from .train import Batches, base_rate_report, evaluate, load_model, split_indices
+
+    model, cfg = load_model(args.model)
+    data = load_columns(args.data)
+    batches = Batches(data)
+    splits = split_indices(data, cfg.val_fraction, cfg.seed)
+    rep = {"model": evaluate(model, batches, splits), "base_rate": base_rate_report(batches, splits)}
+    _print_metrics(rep["model"])
+    out = Path(args.out or Path(args.model) / "eval.json")
+    write_json(out, rep)
+    print(f"wrote {out}")
+    return 0
+
+
+def _print_metrics(m: dict) -> None:
+    for split, r in m.items():
+        for label in ("grasp", "shake"):
+            x = r[label]
+            print(f"{split:12s} {label:5s} acc {x['accuracy']:.3f}  bal.acc {x['balanced_accuracy']:.3f}  "
+                  f"AUC {x['auc']:.3f}  ECE {x['ece']:.3f}  (pos. rate {x['positive_rate']:.2f}, n={x['n']})")
