@@ -241,7 +241,7 @@ def adapt_nodes(model, batches: Batches, idx: np.ndarray, steps: int = 100, lr: 
         opt.step()
         with torch.no_grad():
             model.node_pos.copy_(torch.max(torch.min(model.node_pos, hi), lo))  # stay in the domain
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     for p in model.parameters():
         p.requires_grad_(True)
     return losses
