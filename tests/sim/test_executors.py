@@ -37,13 +37,17 @@ def test_three_executors_are_bit_identical(request_and_objects):
 
 
 def test_ray_worker_killed_mid_batch_is_rerun(request_and_objects):
-    req, objects = request_and_objects
+    small, objects = request_and_objects
+    # 2 designs x 2 objects x 16 trials = 64 worlds per actor: about half a second of simulation.
+    req = BatchRequest(small.designs, small.object_indices, 16, small.difficulty, small.seed)
     clean = _run("inprocess", 1, req, objects)
     with make_executor(objects, get_preset("bench"), 2, kind="ray") as ex:
-        ex.evaluate(req)  # warm: kernels compiled in both actors
+        ex.evaluate(req)  # warm: kernels compiled and simulators built in both actors
         victim = ex.actor_pids()[1]
-        threading.Timer(0.3, lambda: os.kill(victim, signal.SIGKILL)).start()
-        res = ex.evaluate(req)
+        threading.Timer(0.1, lambda: os.kill(victim, signal.SIGKILL)).start()
+        during = ex.evaluate(req)  # the kill lands while this batch runs
+        after = ex.evaluate(req)  # and if it landed late, this batch meets the dead actor
         assert ex.restarts >= 1
-    np.testing.assert_array_equal(res.final_position, clean.final_position)
-    np.testing.assert_array_equal(res.shake, clean.shake)
+    for res in (during, after):
+        np.testing.assert_array_equal(res.final_position, clean.final_position)
+        np.testing.assert_array_equal(res.shake, clean.shake)
