@@ -20,6 +20,7 @@ def test_resumed_run_continues_exactly(tmp_path):
     assert (straight / "summary.json").is_file() and (straight / "fitness.png").is_file()
     assert (straight / "curriculum.png").is_file() and (straight / "config.toml").is_file()
     assert summary["neutral"]["trials"] == summary["cl"]["trials"] > 0
+    assert (straight / "fingers" / "design_left.stl").is_file() and summary["fingers"]["checks_pass"]
 
     broken = tmp_path / "broken"
     part = run_design(CFG, broken, stop_after=1)

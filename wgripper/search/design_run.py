@@ -16,6 +16,7 @@ Run directory:
     checkpoint.pkl       our own state (CMA-ES, RNG, curriculum, incumbent); pickle of our own objects only
     trials/gen_NNNN.npz  every simulated trial of a generation, by column (design, object, pose, d, labels)
     best_design.json     the incumbent design vector
+    fingers/             its left and right fingers as STL (mm), checks.json and fingers.png
     fitness.png, curriculum.png
     summary.json         final held-out evaluation of neutral and designed fingers
 """
@@ -264,8 +265,19 @@ def run_design(
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
     summary = final_evaluation(cfg, state, test, preset, space)
+    summary["fingers"] = _export_fingers(state.incumbent, space, out / "fingers")
     write_json(out / SUMMARY, summary)
     return summary
+
+
+def _export_fingers(u: np.ndarray, space: DesignSpace, out: Path) -> dict:
+    """The best design as printable meshes beside the run (checks reported, never fatal here)."""
+    from ..export.export import export_design
+
+    report = export_design(u, space, out, formats=("stl",), force=True)
+    if not report["pass"]:
+        log.warning("the best design fails export checks; see %s", out / "checks.json")
+    return {"folder": str(out), "checks_pass": bool(report["pass"])}
 
 
 def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: DesignSpace) -> tuple[dict, dict]:
