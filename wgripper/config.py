@@ -182,9 +182,10 @@ def dataclass_from_dict(cls: type, data: dict[str, Any], source: str = "config")
     unknown = set(data) - set(known)
     if unknown:
         raise ValueError(f"{source}: unknown key(s) {sorted(unknown)} for {cls.__name__}; expected {sorted(known)}")
+    defaults = cls() if _has_defaults(cls) else None
     kwargs: dict[str, Any] = {}
     for name, value in data.items():
-        default = getattr(cls(), name) if _has_defaults(cls) else None
+        default = getattr(defaults, name) if defaults is not None else None
         if dataclasses.is_dataclass(default):
             kwargs[name] = dataclass_from_dict(type(default), value, f"{source}.{name}")
         elif isinstance(default, tuple):

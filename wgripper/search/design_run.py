@@ -29,14 +29,14 @@ import json
 import logging
 import pickle
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
 from ..config import (
-    SimConfig, TrialConfig, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml, Preset,
+    Preset, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml,
 )
 from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
@@ -428,9 +428,4 @@ def _plots(out: Path, history: list[dict]) -> None:
     plt.close(fig)
 
 
-def config_with(base: DesignRunConfig, **kw) -> DesignRunConfig:
-    """``base`` with top-level fields replaced."""
-    return replace(base, **kw)
-
-
-__all__ = ["BUDGETS", "DesignRunConfig", "SearchConfig", "EvalConfig", "run_design", "SimConfig", "TrialConfig"]
+__all__ = ["BUDGETS", "DesignRunConfig", "SearchConfig", "EvalConfig", "run_design"]

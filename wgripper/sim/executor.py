@@ -37,6 +37,12 @@ class BatchRequest:
     seed: int
 
 
+def split_by_objects(req: BatchRequest, parts: int) -> list[BatchRequest]:
+    """The batch cut into up to ``parts`` requests over disjoint, consecutive object chunks."""
+    chunks = [c for c in np.array_split(np.asarray(req.object_indices), parts) if len(c)]
+    return [BatchRequest(req.designs, tuple(int(i) for i in c), req.trials, req.difficulty, req.seed) for c in chunks]
+
+
 class InProcessExecutor:
     """Runs every batch in this process."""
 
@@ -93,10 +99,7 @@ class ProcessExecutor:
         self.pool = ctx.Pool(workers, initializer=_worker_init, initargs=(objects, preset, device))
 
     def evaluate(self, req: BatchRequest) -> TrialResult:
-        chunks = [c for c in np.array_split(np.asarray(req.object_indices), self.workers) if len(c)]
-        reqs = [BatchRequest(req.designs, tuple(int(i) for i in c), req.trials, req.difficulty, req.seed)
-                for c in chunks]
-        parts = self.pool.map(_worker_run, reqs)
+        parts = self.pool.map(_worker_run, split_by_objects(req, self.workers))
         return merge_by_objects(parts)
 
     def close(self, terminate: bool = False) -> None:

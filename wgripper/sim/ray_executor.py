@@ -13,11 +13,9 @@ from __future__ import annotations
 
 import logging
 
-import numpy as np
-
 from ..config import Preset
 from ..objects.mesh import PreparedObject
-from .executor import BatchRequest, merge_by_objects
+from .executor import BatchRequest, merge_by_objects, split_by_objects
 from .trials import TrialResult
 
 log = logging.getLogger(__name__)
@@ -82,8 +80,7 @@ class RayExecutor:
 
     def evaluate(self, req: BatchRequest) -> TrialResult:
         ray = self.ray
-        chunks = [c for c in np.array_split(np.asarray(req.object_indices), self.workers) if len(c)]
-        reqs = [BatchRequest(req.designs, tuple(int(i) for i in c), req.trials, req.difficulty, req.seed) for c in chunks]
+        reqs = split_by_objects(req, self.workers)
         pending = {k: self.actors[k].run.remote(r) for k, r in enumerate(reqs)}
         results: dict[int, TrialResult] = {}
         tries = dict.fromkeys(pending, 0)
