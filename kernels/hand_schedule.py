@@ -63,6 +63,39 @@ def hand_state(
     return wp.vec3(0.0, y, z), wp.vec3(0.0, vy, vz)
 
 
+@wp.func
+def slide_update(
+    t: float,
+    s: float,
+    s_vel: float,
+    grip: float,
+    contact_force: float,
+    dt: float,
+    max_slide: float,
+    close_time: float,
+    slide_mass: float,
+    drive_kp: float,
+    drive_kd: float,
+):
+    """(slide [m], slide velocity [m/s]) after the step ending at t.
+
+    Coupled slide: both fingers move by the same s, each driven by a position servo bounded by F_grip,
+    plus the contact reaction along the slide.
+    """
+    t_prev = t - dt
+    target = wp.clamp((t_prev - CLOSE_START) / close_time, 0.0, 1.0) * max_slide
+    drive = wp.clamp(drive_kp * (target - s) - drive_kd * s_vel, -grip, grip)
+    s_vel = s_vel + dt * (2.0 * drive + contact_force) / slide_mass
+    s = s + dt * s_vel
+    if s < 0.0:
+        s = 0.0
+        s_vel = wp.max(s_vel, 0.0)
+    if s > max_slide:
+        s = max_slide
+        s_vel = wp.min(s_vel, 0.0)
+    return wp.vec2(s, s_vel)
+
+
 @wp.kernel
 def advance_schedule(
     # In:
@@ -108,23 +141,12 @@ def advance_schedule(
     world_step[world] = step
     t = float(step) * dt
 
-    # Coupled slide: both fingers move by the same s, each driven by a position servo bounded by F_grip.
-    t_prev = t - dt
-    target = wp.clamp((t_prev - CLOSE_START) / close_time, 0.0, 1.0) * max_slide
-    s = finger_slide[world]
-    s_vel = finger_slide_vel[world]
-    grip = world_grip_force[world]
-    drive = wp.clamp(drive_kp * (target - s) - drive_kd * s_vel, -grip, grip)
-    s_vel = s_vel + dt * (2.0 * drive + finger_force[world]) / slide_mass
-    s = s + dt * s_vel
-    if s < 0.0:
-        s = 0.0
-        s_vel = wp.max(s_vel, 0.0)
-    if s > max_slide:
-        s = max_slide
-        s_vel = wp.min(s_vel, 0.0)
-    finger_slide[world] = s
-    finger_slide_vel[world] = s_vel
+    sv = slide_update(
+        t, finger_slide[world], finger_slide_vel[world], world_grip_force[world], finger_force[world], dt,
+        max_slide, close_time, slide_mass, drive_kp, drive_kd,
+    )
+    finger_slide[world] = sv[0]
+    finger_slide_vel[world] = sv[1]
 
     hand, hand_vel = hand_state(
         t, world_hover_z[world], world_grasp_z[world], lift, amplitude, world_difficulty[world]
@@ -149,3 +171,47 @@ def advance_schedule(
 
     finger_force_next[world] = 0.0
     body_f_next[world] = wp.spatial_vector()
+
+
+@wp.kernel
+def advance_slide_and_hand(
+    # In:
+    step: int,
+    world_hover_z: wp.array[float],
+    world_grasp_z: wp.array[float],
+    world_difficulty: wp.array[float],
+    world_grip_force: wp.array[float],
+    finger_force: wp.array[float],
+    finger_slide: wp.array[float],
+    finger_slide_vel: wp.array[float],
+    dt: float,
+    lift: float,
+    amplitude: float,
+    max_slide: float,
+    close_time: float,
+    slide_mass: float,
+    drive_kp: float,
+    drive_kd: float,
+    # Out:
+    finger_slide_out: wp.array[float],
+    finger_slide_vel_out: wp.array[float],
+    hand_pos_out: wp.array[wp.vec3],
+    hand_vel_out: wp.array[wp.vec3],
+):
+    """The slide and hand part of ``advance_schedule`` for step number ``step`` (ending at t = step dt),
+    writing new arrays instead of updating in place, so a ``wp.Tape`` can run its adjoint: the
+    differentiable short-horizon simulation (``wgripper.refine.diffsim``) allocates one set per step.
+    """
+    world = wp.tid()
+    t = float(step) * dt
+    sv = slide_update(
+        t, finger_slide[world], finger_slide_vel[world], world_grip_force[world], finger_force[world], dt,
+        max_slide, close_time, slide_mass, drive_kp, drive_kd,
+    )
+    finger_slide_out[world] = sv[0]
+    finger_slide_vel_out[world] = sv[1]
+    hand, hand_vel = hand_state(
+        t, world_hover_z[world], world_grasp_z[world], lift, amplitude, world_difficulty[world]
+    )
+    hand_pos_out[world] = hand
+    hand_vel_out[world] = hand_vel

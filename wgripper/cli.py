@@ -42,10 +42,12 @@ def _parser() -> argparse.ArgumentParser:
     from .search.cli import add_design_parser
 
     from .learn.cli import add_gen_parser
+    from .refine.cli import add_refine_parser
 
     add_design_parser(sub)
     add_export_parser(sub)
     add_gen_parser(sub)
+    add_refine_parser(sub)
 
     return p
 

@@ -18,6 +18,7 @@ def add_gen_parser(sub) -> None:
     d.add_argument("--objects-per-family", type=int, default=100)
     d.add_argument("--designs", type=int, default=64, help="gripper designs")
     d.add_argument("--runs", nargs="*", default=[], help="design-run folders whose best designs seed the pool")
+    d.add_argument("--logs-per-run", type=int, default=0, help="rows taken from each run's trial logs too")
     d.add_argument("--physics", default="", help="shifted physics, e.g. 'grip_force=6,mu=0.3'")
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--workers", type=int, default=2)
@@ -36,6 +37,18 @@ def add_gen_parser(sub) -> None:
     e.add_argument("--data", required=True)
     e.add_argument("--out", default=None, help="JSON path (default MODEL/eval.json)")
     e.set_defaults(func=cmd_eval)
+
+    a = gsub.add_parser("adapt", help="adapt a GEN to real trials: node positions, then optionally the decoder",
+                        formatter_class=fmt)
+    a.add_argument("--model", required=True, help="trained model folder")
+    a.add_argument("--real", required=True, help="real trial log (CSV, docs/refine.md)")
+    a.add_argument("--out", required=True, help="adapted model folder")
+    a.add_argument("--steps", type=int, default=200, help="node-position steps (weights frozen)")
+    a.add_argument("--lr", type=float, default=3e-3, help="node-position learning rate")
+    a.add_argument("--decoder-steps", type=int, default=0, help="then decoder-only steps (0 = nodes only)")
+    a.add_argument("--holdout", type=float, default=0.25, help="share of log rows kept to report before/after")
+    a.add_argument("--seed", type=int, default=0)
+    a.set_defaults(func=cmd_adapt)
 
 
 def parse_physics(text: str) -> tuple[tuple[str, float], ...]:
@@ -61,7 +74,7 @@ def cmd_dataset(args) -> int:
     get_preset("design", **dict(physics))  # validate before simulating
     cfg = DatasetConfig(families=tuple(f for f in args.families.split(",") if f), designs=args.designs,
                         objects_per_family=args.objects_per_family, seed=args.seed, overrides=physics,
-                        workers=args.workers)
+                        logs_per_run=args.logs_per_run, workers=args.workers)
     bar = tqdm(total=1, desc="simulating", unit="trial")
 
     def progress(done, total):
@@ -99,6 +112,19 @@ def cmd_eval(args) -> int:
     out = Path(args.out or Path(args.model) / "eval.json")
     write_json(out, rep)
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_adapt(args) -> int:
+    from .real import adapt
+
+    rep = adapt(args.model, args.real, args.out, steps=args.steps, lr=args.lr, decoder_steps=args.decoder_steps,
+                holdout=args.holdout, seed=args.seed)
+    for when in ("before", "after"):
+        print(when)
+        _print_metrics(rep[when])
+    print(f"adapted on {rep['adapt_rows']} real trials (mean node shift {1000 * rep['node_shift_m']:.1f} mm); "
+          f"model in {args.out}")
     return 0
 
 

@@ -27,7 +27,7 @@ from ..gripper.design import DesignSpace
 from ..objects.datasets import load_dataset
 from ..sim.executor import BatchRequest, make_executor
 from ..util import atomic_write_bytes, write_json
-from .points import object_cloud
+from .points import object_cloud, posed_cloud
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +57,10 @@ class DatasetConfig:
     """Physics changes against the preset, e.g. (("grip_force", 6.0),): a shifted "reality"."""
     design_list: tuple[int, ...] = ()
     """If set, simulate only these indices of the design pool (e.g. known grippers for adaptation)."""
+    logs_per_run: int = 0
+    """Rows taken (at random) from each run's trial logs (``RUN/trials/gen_*.npz``) besides the simulated
+    pool: CMA-ES populations, already simulated. They are training objects of the run's dataset, so they
+    join 'train' (or 'new_gripper' for the held-out share of their designs)."""
     workers: int = 2
 
 
@@ -128,6 +132,13 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
                 done += len(design_ids) * len(obj_ids)
                 if progress is not None:
                     progress(done, total)
+    n_logged = 0
+    if cfg.logs_per_run > 0 and runs:
+        logged = trial_log_rows(runs, cfg.logs_per_run, cfg.object_points, cfg.seed, cfg.new_gripper_fraction,
+                                exclude=[o.name for o, sp in zip(objects, obj_split) if sp == "test"])
+        for k in cols:
+            cols[k] += list(logged[k])
+        n_logged = len(logged["grasp"])
     arrays = {k: np.asarray(v) for k, v in cols.items()}
     arrays["difficulty"] = arrays["difficulty"].astype(np.float32)
     write_columns(out / DATA_FILE, arrays)
@@ -136,7 +147,7 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
         "physics": dict(cfg.overrides),
         "objects": [o.name for o in objects], "object_family": obj_family, "object_split": obj_split,
         "designs": designs.tolist(), "new_designs": sorted(new_designs), "runs": [str(r) for r in runs],
-        "rows": int(len(arrays["grasp"])),
+        "rows": int(len(arrays["grasp"])), "logged_rows": n_logged,
         "label_rates": {s: {"grasp": float(arrays["grasp"][arrays["split"] == s].mean()),
                             "shake": float(arrays["shake"][arrays["split"] == s].mean()),
                             "rows": int((arrays["split"] == s).sum())}
@@ -144,6 +155,64 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     }
     write_json(out / META_FILE, meta)
     return meta
+
+
+def resolve_objects(names, cache: dict | None = None) -> list:
+    """Prepared objects for names like 'boxes/017' (built-in dataset/index) or paths to mesh files."""
+    from ..objects.datasets import BUILTIN
+    from ..objects.mesh import load_mesh, prepare
+
+    cache = {} if cache is None else cache
+    out = []
+    for name in names:
+        name = str(name)
+        if name not in cache:
+            family, _, index = name.partition("/")
+            if family in BUILTIN and index.isdigit():
+                ds = load_dataset(family, count=int(index) + 1)
+                cache[name] = ds.objects[int(index)]
+            elif Path(name).is_file():
+                cache[name] = prepare(load_mesh(name), name, 0, normalise=False)  # real objects: metres, as measured
+            else:
+                raise ValueError(f"object {name!r}: expected a built-in object like 'boxes/017' "
+                                 f"(datasets {list(BUILTIN)}) or a path to a mesh file")
+        out.append(cache[name])
+    return out
+
+
+def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: float, exclude=()) -> dict:
+    """Dataset rows from design runs' trial logs: ``per_run`` random rows of each run (pinch-frame clouds
+    from each row's pose). Designs are hashed into 'train' or, for a ``new_fraction`` share, 'new_gripper'."""
+    rng = np.random.default_rng(seed + 7)
+    cols: dict[str, list] = {k: [] for k in ("design", "design_id", "object_id", "object_points", "difficulty",
+                                             "grasp", "shake", "split")}
+    cache: dict = {}
+    exclude = set(exclude)
+    for r in runs:
+        files = sorted((Path(r) / "trials").glob("gen_*.npz"))
+        if not files:
+            raise FileNotFoundError(f"run {r}: no trial logs under {Path(r) / 'trials'}")
+        logs = []
+        for f in files:
+            with np.load(f, allow_pickle=False) as z:
+                logs.append({k: z[k] for k in z.files})
+        log_cols = {k: np.concatenate([lg[k] for lg in logs]) for k in logs[0]}
+        keep = np.nonzero(~np.isin(log_cols["object_name"], list(exclude)))[0]
+        take = rng.choice(keep, min(per_run, len(keep)), replace=False)
+        objs = resolve_objects(log_cols["object_name"][take], cache)
+        for i, obj in zip(take, objs):
+            u = log_cols["design"][i].astype(np.float32)
+            h = int.from_bytes(hashlib.sha256(u.tobytes()).digest()[:4], "little") / 2**32
+            cols["design"].append(u)
+            cols["design_id"].append(-1)
+            cols["object_id"].append(-1)
+            cols["object_points"].append(posed_cloud(obj, log_cols["position"][i], log_cols["quat"][i],
+                                                     log_cols["grasp_z"][i], points, seed=int(i)))
+            cols["difficulty"].append(float(log_cols["difficulty"][i]))
+            cols["grasp"].append(bool(log_cols["grasp"][i]))
+            cols["shake"].append(bool(log_cols["shake"][i]))
+            cols["split"].append("new_gripper" if h < new_fraction else "train")
+    return cols
 
 
 def write_columns(path: Path, arrays: dict) -> None:

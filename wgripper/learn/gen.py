@@ -46,14 +46,24 @@ def grid_nodes(shape: tuple[int, int, int], region=REGION) -> tuple[torch.Tensor
 
 def soft_nn_weights(x: torch.Tensor, nodes: torch.Tensor, log_sharpness: torch.Tensor) -> torch.Tensor:
     """Attention of points x [..., P, 3] on nodes [N, 3]: softmax over nodes, shape [..., P, N]."""
-    d2 = ((x.unsqueeze(-2) - nodes) ** 2).sum(-1)
+    d2 = ((x * x).sum(-1, keepdim=True) + (nodes * nodes).sum(-1) - 2.0 * x @ nodes.transpose(-1, -2)).clamp(min=0.0)
     return torch.softmax(-torch.exp(log_sharpness) * d2, dim=-1)
 
 
 class GEN(nn.Module):
-    """Graph Element Network: point clouds -> (grasp logit, shake logit)."""
+    """Graph Element Network: point clouds -> (grasp logit, shake logit).
 
-    def __init__(self, grid: tuple[int, int, int] = (4, 3, 5), hidden: int = 64, steps: int = 4,
+    Write: each node holds two attention-weighted poolings of the point encodings, the mean and a soft
+    maximum (log of the attention-weighted sum of exponentials; a node far from every point holds
+    nothing), plus the attended mass of finger and of object points. The soft maximum keeps the extreme
+    point of a body near a node (the innermost finger point, the outermost object point), which a mean
+    blurs. Message passing: ``steps`` rounds over the mesh edges, message MLP of (h_i, h_j, p_j - p_i)
+    with its first layer factorised over nodes, mean aggregation, residual update and LayerNorm. Read:
+    attention at query points around the pinch centre plus the mean and maximum over all nodes, the
+    attended mass near the pinch, and d.
+    """
+
+    def __init__(self, grid: tuple[int, int, int] = (6, 3, 5), hidden: int = 64, steps: int = 4,
                  flags: int = 3, queries: int = 5, node_noise: float = 0.0, seed: int = 0) -> None:
         super().__init__()
         pos, edges = grid_nodes(grid)
@@ -66,35 +76,45 @@ class GEN(nn.Module):
         spacing = min((hi - lo) / max(n - 1, 1) for (lo, hi), n in zip(REGION, grid))
         self.log_sharpness = nn.Parameter(torch.tensor(math.log(1.0 / spacing**2)))
         self.flags = flags
-        self.encoder = mlp([3 + flags, hidden, hidden])
-        self.message = mlp([2 * hidden + 3, hidden, hidden])
+        self.encoder = mlp([3 + flags, hidden, hidden, hidden])
+        self.write = mlp([2 * hidden + flags, hidden])
+        self.msg_src = nn.Linear(hidden, hidden)
+        self.msg_dst = nn.Linear(hidden, hidden, bias=False)
+        self.msg_rel = nn.Linear(3, hidden, bias=False)
+        self.msg_out = nn.Linear(hidden, hidden)
         self.update = mlp([2 * hidden, hidden, hidden])
         self.norm = nn.LayerNorm(hidden)
         self.steps = steps
         q = torch.tensor(list(itertools.product((-0.02, 0.02), (0.0,), (-0.02, 0.02))) + [(0.0, 0.0, 0.0)])[:queries]
         self.register_buffer("query_pos", q.float())
-        self.decoder = mlp([hidden * q.shape[0] + 2, hidden, hidden, 2])
+        self.decoder = mlp([hidden * (q.shape[0] + 2) + 2, hidden, hidden, 2])
 
     def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
         """points [B, P, 3] (pinch frame, m), flags [B, P] int, difficulty [B] (m/s) -> logits [B, 2]."""
-        onehot = nn.functional.one_hot(flags, self.flags).float()
+        onehot = nn.functional.one_hot(flags, self.flags).to(points.dtype)
         enc = self.encoder(torch.cat([points / 0.05, onehot], -1))  # [B, P, H]
         w = soft_nn_weights(points, self.node_pos, self.log_sharpness)  # [B, P, N]
         mass = w.sum(1)  # [B, N]
-        h = torch.einsum("bpn,bph->bnh", w, enc) / (mass.unsqueeze(-1) + 1.0)
+        body_mass = torch.einsum("bpn,bpf->bnf", w, onehot)  # [B, N, flags]
+        mean = torch.einsum("bpn,bph->bnh", w, enc) / (mass.unsqueeze(-1) + 1.0)
+        top = enc.detach().amax(1, keepdim=True)  # [B, 1, H]: a constant shift for a stable exp
+        softmax_pool = torch.log(torch.einsum("bpn,bph->bnh", w, torch.exp(enc - top)) + 1e-4) + top
+        h = self.write(torch.cat([mean, softmax_pool, torch.log1p(body_mass)], -1))
         src, dst = self.edges
-        rel = (self.node_pos[src] - self.node_pos[dst]) / 0.05
+        rel = self.msg_rel((self.node_pos[src] - self.node_pos[dst]) / 0.05)  # [E, H]
         deg = torch.zeros(self.node_pos.shape[0], device=h.device, dtype=h.dtype).index_add_(
             0, dst, torch.ones_like(dst, dtype=h.dtype))
         for _ in range(self.steps):
-            msg = self.message(torch.cat([h[:, src], h[:, dst], rel.expand(h.shape[0], -1, -1)], -1))
+            a, b = self.msg_src(h), self.msg_dst(h)  # first message layer, once per node
+            msg = self.msg_out(nn.functional.silu(a[:, src] + b[:, dst] + rel))
             agg = torch.zeros_like(h).index_add_(1, dst, msg) / deg.clamp(min=1).unsqueeze(-1)
             h = self.norm(h + self.update(torch.cat([h, agg], -1)))
         rq = soft_nn_weights(self.query_pos, self.node_pos, self.log_sharpness)  # [Q, N]
         read = torch.einsum("qn,bnh->bqh", rq, h).flatten(1)
         # The fraction of input mass near the pinch tells the decoder how much object is in reach.
         near = torch.einsum("qn,bn->b", rq, mass).unsqueeze(-1) / points.shape[1]
-        return self.decoder(torch.cat([read, torch.log1p(near), difficulty.unsqueeze(-1)], -1))
+        pooled = torch.cat([h.mean(1), h.amax(1)], -1)
+        return self.decoder(torch.cat([read, pooled, torch.log1p(near), difficulty.unsqueeze(-1)], -1))
 
 
 class DeepSets(nn.Module):

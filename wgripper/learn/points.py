@@ -71,10 +71,16 @@ def finger_flags(samples: int) -> np.ndarray:
 
 def object_cloud(obj: PreparedObject, scenario: Scenario, o: int, t: int, count: int, seed: int = 0) -> np.ndarray:
     """Object surface points in trial (o, t)'s initial pose, in the pinch frame at grasp [m], [count, 3]."""
+    return posed_cloud(obj, scenario.position[o, t], scenario.quat[o, t], scenario.grasp_z[o, t], count, seed)
+
+
+def posed_cloud(obj: PreparedObject, position, quat, grasp_z: float, count: int, seed: int = 0) -> np.ndarray:
+    """Object surface points at centre of mass ``position`` [m] and orientation ``quat`` (x, y, z, w), in the
+    pinch frame of a grasp with the palm centre at height ``grasp_z`` [m]; shape [count, 3]."""
     from scipy.spatial.transform import Rotation
 
-    R = Rotation.from_quat(scenario.quat[o, t]).as_matrix()
-    pts = obj.points.astype(np.float64) @ R.T + scenario.position[o, t]
-    pinch = np.array([0.0, 0.0, scenario.grasp_z[o, t] - FINGER_DROP])
+    R = Rotation.from_quat(np.asarray(quat, dtype=np.float64)).as_matrix()
+    pts = obj.points.astype(np.float64) @ R.T + np.asarray(position, dtype=np.float64)
+    pinch = np.array([0.0, 0.0, float(grasp_z) - FINGER_DROP])
     idx = np.random.default_rng(seed).choice(len(pts), count, replace=len(pts) < count)
     return (pts[idx] - pinch).astype(np.float32)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -157,6 +158,11 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
     other = [p for p in model.parameters() if all(p is not q for q in node_params)]
     groups = [{"params": other, "lr": cfg.lr}] + ([{"params": node_params, "lr": cfg.lr_nodes}] if node_params else [])
     opt = torch.optim.Adam(groups)
+    # Cosine decay of every learning rate to 5% over the run: the validation loss of a constant rate
+    # jumps by 10-20% between epochs, and the kept epoch would be a matter of luck.
+    total_steps = cfg.epochs * max(1, -(-len(splits["train"]) // cfg.batch))
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda k: 0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * min(k, total_steps) / total_steps)))
     lossf = torch.nn.BCEWithLogitsLoss()
     rng = np.random.default_rng(cfg.seed)
     history, best, best_state = [], float("inf"), None
@@ -173,6 +179,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
             opt.zero_grad()
             loss.backward()
             opt.step()
+            sched.step()
             total += float(loss.detach()) * len(y)
         val_idx = torch.as_tensor(splits["val"])
         with torch.no_grad():
@@ -215,36 +222,50 @@ def load_model(model_dir: str | Path):
     return model, cfg
 
 
+def fit_some(model, params: list, batches: Batches, idx: np.ndarray, steps: int, lr: float, seed: int = 0,
+             batch: int = 64, after_step=None) -> list[float]:
+    """Adam on ``params`` only (every other parameter frozen) over random batches of rows ``idx``."""
+    for p in model.parameters():
+        p.requires_grad_(False)
+    for p in params:
+        p.requires_grad_(True)
+    opt = torch.optim.Adam(params, lr=lr)
+    lossf = torch.nn.BCEWithLogitsLoss()
+    rng = np.random.default_rng(seed)
+    losses = []
+    model.train()
+    try:
+        for _ in range(steps):
+            sel = torch.as_tensor(rng.choice(idx, min(batch, len(idx)), replace=False))
+            pts, fl, d, y = batches.get(sel)
+            loss = lossf(model(pts, fl, d), y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            if after_step is not None:
+                with torch.no_grad():
+                    after_step()
+            losses.append(float(loss.detach()))
+    finally:
+        for p in model.parameters():
+            p.requires_grad_(True)
+    return losses
+
+
 def adapt_nodes(model, batches: Batches, idx: np.ndarray, steps: int = 100, lr: float = 3e-3, seed: int = 0,
                 batch: int = 64) -> list[float]:
     """GEN's meta-learning step: update only the node positions (weights frozen) on a few labelled rows."""
     if not hasattr(model, "node_pos"):
         raise ValueError("only a GEN has node positions to adapt")
-    for p in model.parameters():
-        p.requires_grad_(False)
-    model.node_pos.requires_grad_(True)
-    opt = torch.optim.Adam([model.node_pos], lr=lr)
-    lossf = torch.nn.BCEWithLogitsLoss()
-    rng = np.random.default_rng(seed)
-    losses = []
     from .gen import REGION
 
     lo = torch.tensor([r[0] for r in REGION])
     hi = torch.tensor([r[1] for r in REGION])
-    model.train()
-    for _ in range(steps):
-        sel = torch.as_tensor(rng.choice(idx, min(batch, len(idx)), replace=False))
-        pts, fl, d, y = batches.get(sel)
-        loss = lossf(model(pts, fl, d), y)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        with torch.no_grad():
-            model.node_pos.copy_(torch.max(torch.min(model.node_pos, hi), lo))  # stay in the domain
-        losses.append(float(loss.detach()))
-    for p in model.parameters():
-        p.requires_grad_(True)
-    return losses
+
+    def clamp():  # stay in the domain
+        model.node_pos.copy_(torch.max(torch.min(model.node_pos, hi), lo))
+
+    return fit_some(model, [model.node_pos], batches, idx, steps, lr, seed, batch, after_step=clamp)
 
 
 def _curves(path: Path, history: list[dict]) -> None:

@@ -265,12 +265,12 @@ def run_design(
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
     summary = final_evaluation(cfg, state, test, preset, space)
-    summary["fingers"] = _export_fingers(state.incumbent, space, out / "fingers")
+    summary["fingers"] = export_run_fingers(state.incumbent, space, out / "fingers")
     write_json(out / SUMMARY, summary)
     return summary
 
 
-def _export_fingers(u: np.ndarray, space: DesignSpace, out: Path) -> dict:
+def export_run_fingers(u: np.ndarray, space: DesignSpace, out: Path) -> dict:
     """The best design as printable meshes beside the run (checks reported, never fatal here)."""
     from ..export.export import export_design
 

@@ -1,0 +1,151 @@
+"""GEN gradients and short-horizon diff-sim gradients against finite differences of simulated success.
+
+    python scripts/gradient_report.py --model runs/gen/report2/gen --runs runs/fig2/boxes-es runs/fig2/chairs-es \
+        runs/fig2/adversarial-es --out docs/results/gradients.json
+
+Per run (its best design u, its training objects, d = D):
+- fd: central differences of the simulated score, coordinate by coordinate (step --h), every perturbed
+  design on the same trials (common random numbers); a second estimate on other trials gives the noise
+  floor (cosine of two independent FD estimates);
+- gen: the gradient of the GEN's predicted score over the objects' poses;
+- diffsim: the gradient of minus the slip surrogate over a short window (--window, --horizon);
+- cosines between them, and seconds per gradient.
+Then the horizon study on the first run: gradient norm and agreement with finite differences of the
+surrogate itself (the truncated gradient's own check) for growing horizons, to show where it explodes.
+Prints JSON and writes it to --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+
+def cosine(a: np.ndarray, b: np.ndarray) -> float:
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    return float(a @ b / (na * nb)) if na > 0 and nb > 0 else float("nan")
+
+
+def fd_gradient(ex, u: np.ndarray, objs: tuple, trials: int, d: float, seed: int, h: float) -> np.ndarray:
+    """Central differences of the mean simulated score, all 2 n perturbed designs in one batch."""
+    from wgripper.sim.executor import BatchRequest
+
+    n = u.size
+    plus, minus, steps = [], [], []
+    for i in range(n):
+        up, dn = u.copy(), u.copy()
+        up[i] = min(1.0, u[i] + h)
+        dn[i] = max(0.0, u[i] - h)
+        plus.append(up)
+        minus.append(dn)
+        steps.append(up[i] - dn[i])
+    res = ex.evaluate(BatchRequest(np.stack(plus + minus), objs, trials, d, seed))
+    s = res.score.mean(axis=(1, 2))
+    return (s[:n] - s[n:]) / np.asarray(steps)
+
+
+def main(argv=None) -> int:
+    import warp as wp
+
+    from wgripper.config import get_preset
+    from wgripper.learn.train import load_model
+    from wgripper.refine.diffsim import DiffSimObjective, ShortHorizonSim
+    from wgripper.refine.objectives import GenObjective, object_clouds
+    from wgripper.refine.refine import RunInfo
+    from wgripper.sim.executor import make_executor
+    from wgripper.util import quiet_warp, write_json
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--model", required=True)
+    p.add_argument("--runs", nargs="+", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--h", type=float, default=0.1, help="finite-difference step (normalised units)")
+    p.add_argument("--fd-objects", type=int, default=16)
+    p.add_argument("--fd-trials", type=int, default=4)
+    p.add_argument("--window", default="lift")
+    p.add_argument("--horizon", type=int, default=100)
+    p.add_argument("--horizons", default="10,25,50,100,200,400,800")
+    p.add_argument("--workers", type=int, default=2)
+    args = p.parse_args(argv)
+    quiet_warp()
+    model, _ = load_model(args.model)
+    rows = []
+    for run in args.runs:
+        info = RunInfo.from_run(run)
+        train, _ = info.objects()
+        u = info.start
+        rng = np.random.default_rng(0)
+        objs = tuple(sorted(int(i) for i in rng.choice(len(train), min(args.fd_objects, len(train)), replace=False)))
+        preset = get_preset(info.preset)
+        t0 = time.perf_counter()
+        with make_executor(train.objects, preset, args.workers) as ex:
+            fd_a = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 1001, args.h)
+            fd_b = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 2002, args.h)
+        fd_s = time.perf_counter() - t0
+        fd = (fd_a + fd_b) / 2
+        gen_obj = GenObjective(model, object_clouds(train.objects, 2, info.difficulty, info.preset, info.seed + 31),
+                               info.difficulty, info.space)
+        gen_obj.value_and_grad(u)  # warm-up (kernel load)
+        t0 = time.perf_counter()
+        _, g_gen, _ = gen_obj.value_and_grad(u)
+        gen_s = time.perf_counter() - t0
+        sims = ShortHorizonSim([train.objects[i] for i in objs[:8]], 2, info.difficulty, info.preset,
+                               seed=info.seed + 37, window=args.window, horizon=args.horizon)
+        ds_obj = DiffSimObjective(sims, info.space)
+        ds_obj.value_and_grad(u)
+        t0 = time.perf_counter()
+        _, g_ds, _ = ds_obj.value_and_grad(u)
+        ds_s = time.perf_counter() - t0
+        rows.append({
+            "run": run, "dataset": info.dataset, "fd_trials_per_estimate": 2 * u.size * len(objs) * args.fd_trials,
+            "fd_wall_s": fd_s, "fd_noise_floor_cosine": cosine(fd_a, fd_b),
+            "cos_gen_fd": cosine(g_gen, fd), "cos_diffsim_fd": cosine(g_ds, fd), "cos_gen_diffsim": cosine(g_gen, g_ds),
+            "gen_s_per_gradient": gen_s, "diffsim_s_per_gradient": ds_s, "diffsim_worlds": sims.world_count,
+            "fd_norm": float(np.linalg.norm(fd)), "gen_norm": float(np.linalg.norm(g_gen)),
+            "diffsim_norm": float(np.linalg.norm(g_ds)),
+        })
+        print(json.dumps(rows[-1]), flush=True)
+
+    # Horizon study: where the truncated adjoint explodes, per window.
+    info = RunInfo.from_run(args.runs[0])
+    train, _ = info.objects()
+    u = np.clip(info.start, 0.01, 0.99)
+    space = info.space
+    c0 = space.to_control(u[None]).astype(np.float32)
+    rng = np.random.default_rng(3)
+    direction = rng.normal(size=u.size)
+    direction /= np.linalg.norm(direction)
+    horizons = []
+    for window in ("lift", "shake"):
+        for H in [int(x) for x in args.horizons.split(",")]:
+            sims = ShortHorizonSim(train.objects[:4], 2, info.difficulty, info.preset, seed=info.seed + 37,
+                                   window=window, horizon=H)
+            t0 = time.perf_counter()
+            value, g, _ = DiffSimObjective(sims, space).value_and_grad(u)
+            wall = time.perf_counter() - t0
+            fds = {}
+            for h in (1e-3, 1e-2):
+                f = [sims.run(wp.array(space.to_control((u + s * h * direction)[None]).astype(np.float32), dtype=float),
+                              with_grad=False, prefix=c0)[0] for s in (1, -1)]
+                fds[str(h)] = float(-(f[0] - f[1]) / (2 * h))
+            ad = float(g @ direction)
+            horizons.append({"window": window, "horizon_steps": H, "horizon_s": H * sims.dt, "surrogate_mm2": -value,
+                             "grad_norm": float(np.linalg.norm(g)), "directional_ad": ad, "directional_fd": fds,
+                             "rel_error_fd_1e-3": abs(ad - fds["0.001"]) / max(abs(fds["0.001"]), 1e-12),
+                             "s_per_gradient": wall})
+            print(json.dumps(horizons[-1]), flush=True)
+    result = {"command": " ".join(["python", "scripts/gradient_report.py"] + (argv if argv is not None else sys.argv[1:])),
+              "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "fd_step": args.h,
+              "designs": rows, "horizons": horizons}
+    write_json(Path(args.out), result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,144 @@
+"""Sim-to-real without a robot: adapt the GEN to a few hundred trials of a shifted "reality", then refine.
+
+    python scripts/reality_gap.py --model runs/gen/report2/gen --run runs/fig2/chairs-es \
+        --reality mu=0.3 --real-trials 300 --out runs/reality
+
+"Reality" is a physics setting no design and no model saw (--reality, e.g. another friction). From it:
+1. --real-trials adaptation trials: the run's design, neutral and perturbations of the run's design
+   on training objects, written as a real trial log (docs/refine.md) and read back through it;
+2. evaluation trials: other perturbations on the test objects (never adapted on);
+3. ``wgripper gen adapt``'s path: node positions only (weights frozen); GEN accuracy on the evaluation
+   trials before and after;
+4. success in reality on held-out trials (test objects, fresh seed) of (a) the simulation-only design,
+   (b) the design refined through the adapted GEN and (c) refined through the unadapted GEN, the
+   refinements' checks also run in reality and counted as real trials.
+Writes OUT/reality.json and prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+
+def simulate_log(info, objects, designs: np.ndarray, names: list[str], trials: int, preset, seed: int,
+                 design_files: list[str], workers: int) -> list[dict]:
+    """Trials of every design on every object in ``preset``, as rows of the real trial log."""
+    from wgripper.sim.executor import BatchRequest, make_executor
+
+    with make_executor(objects, preset, workers) as ex:
+        res = ex.evaluate(BatchRequest(designs, tuple(range(len(objects))), trials, info.difficulty, seed))
+    sc = res.scenario
+    rows = []
+    for d in range(len(designs)):
+        for o in range(len(objects)):
+            for t in range(trials):
+                x, y, z = sc.position[o, t]
+                qx, qy, qz, qw = sc.quat[o, t]
+                rows.append({"design": design_files[d], "object": names[o], "x": x, "y": y, "z": z, "qx": qx,
+                             "qy": qy, "qz": qz, "qw": qw, "grasp_z": sc.grasp_z[o, t], "difficulty": sc.difficulty[o, t],
+                             "grasp": int(res.grasp[d, o, t]), "shake": int(res.shake[d, o, t])})
+    return rows
+
+
+def main(argv=None) -> int:
+    from wgripper.config import get_preset
+    from wgripper.gripper.io import save_design
+    from wgripper.learn.cli import parse_physics
+    from wgripper.learn.real import adapt, read_real_log, write_real_log
+    from wgripper.learn.train import Batches, evaluate, load_model
+    from wgripper.refine.cli import make_objective
+    from wgripper.refine.refine import RefineConfig, RunInfo, refine
+    from wgripper.util import quiet_warp, write_json
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--model", required=True)
+    p.add_argument("--run", required=True)
+    p.add_argument("--reality", default="mu=0.3")
+    p.add_argument("--real-trials", type=int, default=300)
+    p.add_argument("--check-budget", type=int, default=480, help="real trials the refinement checks may use")
+    p.add_argument("--steps", type=int, default=40)
+    p.add_argument("--eval-trials", type=int, default=16)
+    p.add_argument("--out", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2)
+    args = p.parse_args(argv)
+    quiet_warp()
+    out = Path(args.out)
+    (out / "designs").mkdir(parents=True, exist_ok=True)
+    physics = parse_physics(args.reality)
+    info = RunInfo.from_run(args.run)
+    train, test = info.objects()
+    reality = get_preset(info.preset, **dict(physics))
+    rng = np.random.default_rng(args.seed)
+    space = info.space
+
+    def pool(k: int, tag: str) -> tuple[np.ndarray, list[str]]:
+        ds = [np.clip(info.start + rng.normal(0, s, space.size), 0, 1) for s in np.resize([0.03, 0.06, 0.1], k)]
+        files = []
+        for i, u in enumerate(ds):
+            save_design(out / "designs" / f"{tag}{i:02d}.json", u, space)
+            files.append(f"designs/{tag}{i:02d}.json")
+        return np.stack(ds), files
+
+    # 1. Adaptation trials: the run's design, neutral and 8 perturbations, on training objects, 1 trial each.
+    n_designs = 10
+    n_objects = max(1, args.real_trials // n_designs)
+    adapt_designs, adapt_files = pool(n_designs - 2, "adapt")
+    save_design(out / "designs" / "start.json", info.start, space)
+    adapt_designs = np.concatenate([info.start[None], space.neutral[None], adapt_designs])
+    adapt_files = ["designs/start.json", "neutral"] + adapt_files
+    objs = [train.objects[i] for i in rng.choice(len(train), min(n_objects, len(train)), replace=False)]
+    rows = simulate_log(info, objs, adapt_designs, [o.name for o in objs], 1, reality, args.seed + 11, adapt_files,
+                        args.workers)
+    write_real_log(out / "real_adapt.csv", rows)
+    # 2. Evaluation trials: other perturbations on the test objects.
+    eval_designs, eval_files = pool(8, "eval")
+    eval_rows = simulate_log(info, test.objects, eval_designs, [o.name for o in test.objects], 2, reality,
+                             args.seed + 12, eval_files, args.workers)
+    write_real_log(out / "real_eval.csv", eval_rows)
+    # 3. Adapt (node positions only) through the log format; accuracy before and after on the eval trials.
+    adapted = out / "gen_adapted"
+    adapt_rep = adapt(args.model, out / "real_adapt.csv", adapted, steps=200, holdout=0.0, seed=args.seed)
+    ev = read_real_log(out / "real_eval.csv")
+    batches = Batches(ev)
+    split = {"reality_eval": np.arange(len(ev["grasp"]))}
+    acc_before = evaluate(load_model(args.model)[0], batches, split)["reality_eval"]
+    acc_after = evaluate(load_model(adapted)[0], batches, split)["reality_eval"]
+    # 4. Refine through the adapted and the unadapted model, checks and judgement in reality.
+    results = {}
+    for name, model in (("adapted", adapted), ("unadapted", args.model)):
+        ns = SimpleNamespace(gradient="gen", model=str(model), samples=2, penalty=0.0)
+        cfg = RefineConfig(steps=args.steps, budget=args.check_budget, eval_trials=args.eval_trials, physics=physics,
+                           workers=args.workers)
+        results[name] = refine(info, make_objective(ns, info), cfg, out / f"refine-{name}", progress=False)
+    r_ad, r_un = results["adapted"], results["unadapted"]
+    report = {
+        "command": " ".join(["python", "scripts/reality_gap.py"] + (argv if argv is not None else sys.argv[1:])),
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "run": args.run, "reality": dict(physics),
+        "real_trials_adaptation": len(rows), "real_trials_eval": len(eval_rows),
+        "gen_accuracy": {"before": acc_before, "after": acc_after},
+        "node_shift_mm": 1000 * adapt_rep["node_shift_m"],
+        "success_in_reality": {
+            "sim_only_design": r_ad["held_out"]["start"],
+            "refined_adapted_gen": r_ad["held_out"]["refined"],
+            "refined_unadapted_gen": r_un["held_out"]["refined"],
+            "paired_difference_adapted": [r_ad["held_out"]["paired_difference"], r_ad["held_out"]["paired_difference_ci"]],
+            "paired_difference_unadapted": [r_un["held_out"]["paired_difference"], r_un["held_out"]["paired_difference_ci"]],
+        },
+        "real_trials_refinement_checks": {"adapted": r_ad["sim_trials"], "unadapted": r_un["sim_trials"]},
+        "held_out_trials_per_design": r_ad["held_out_trials"] // 2,
+    }
+    write_json(out / "reality.json", report)
+    print(json.dumps(report, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

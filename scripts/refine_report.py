@@ -1,0 +1,104 @@
+"""Refinement figure: GEN-gradient and diff-sim-gradient refinement of CMA-ES designs, same simulator budget.
+
+    python scripts/refine_report.py --model runs/gen/report2/gen \
+        --runs runs/fig2/boxes-es runs/fig2/chairs-es runs/fig2/adversarial-es --budget 1200 --out runs/refine
+
+For every run and gradient source, ``wgripper.refine.refine`` starts from the run's best design and
+spends at most --budget simulator trials (checks, plus the diff-sim's own simulation); the result and
+the start are then judged on the same held-out trials (test objects, fresh seed, d = D). Writes
+OUT/refine.json, OUT/refine.md and OUT/refine.png (grouped bars with 95% intervals).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+from types import SimpleNamespace
+
+
+def main(argv=None) -> int:
+    from wgripper.refine.cli import make_objective
+    from wgripper.refine.refine import RefineConfig, RunInfo, refine
+    from wgripper.util import quiet_warp, write_json
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--model", required=True)
+    p.add_argument("--runs", nargs="+", required=True)
+    p.add_argument("--out", required=True)
+    p.add_argument("--budget", type=int, default=1200)
+    p.add_argument("--steps", type=int, default=40)
+    p.add_argument("--eval-trials", type=int, default=16)
+    p.add_argument("--gradients", default="gen,diffsim")
+    p.add_argument("--workers", type=int, default=2)
+    args = p.parse_args(argv)
+    quiet_warp()
+    out = Path(args.out)
+    rows = []
+    for run in args.runs:
+        info = RunInfo.from_run(run)
+        for gradient in args.gradients.split(","):
+            ns = SimpleNamespace(gradient=gradient, model=args.model, samples=2, penalty=0.0, window="lift",
+                                 horizon=400, diff_objects=8)
+            cfg = RefineConfig(steps=args.steps, budget=args.budget, eval_trials=args.eval_trials, workers=args.workers)
+            rep = refine(info, make_objective(ns, info), cfg, out / f"{info.dataset}-{gradient}", progress=False)
+            h = rep["held_out"]
+            rows.append({"run": run, "dataset": info.dataset, "gradient": gradient, "start": h["start"],
+                         "refined": h["refined"], "paired_difference": h["paired_difference"],
+                         "paired_difference_ci": h["paired_difference_ci"], "sim_trials": rep["sim_trials"],
+                         "held_out_trials": rep["held_out_trials"], "steps": rep["steps"], "stopped": rep["stopped"],
+                         "distance": rep["distance"], "search_wall_s": rep["search_wall_s"],
+                         "check": rep["check"]})
+            print(json.dumps({k: rows[-1][k] for k in ("dataset", "gradient", "paired_difference", "sim_trials",
+                                                         "steps", "stopped")}), flush=True)
+    result = {"command": " ".join(["python", "scripts/refine_report.py"] + (argv if argv is not None else sys.argv[1:])),
+              "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "rows": rows}
+    write_json(out / "refine.json", result)
+    lines = ["| dataset | gradient | start (CMA-ES) | refined | paired difference | simulator trials | steps |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        s, f, ci = r["start"], r["refined"], r["paired_difference_ci"]
+        lines.append(f"| {r['dataset']} | {r['gradient']} | {s['score']:.3f} [{s['score_ci'][0]:.3f}, {s['score_ci'][1]:.3f}] | "
+                     f"{f['score']:.3f} [{f['score_ci'][0]:.3f}, {f['score_ci'][1]:.3f}] | {r['paired_difference']:+.3f} "
+                     f"[{ci[0]:+.3f}, {ci[1]:+.3f}] | {r['sim_trials']} | {r['steps']} ({r['stopped']}) |")
+    (out / "refine.md").write_text("\n".join(lines) + "\n")
+    _plot(out / "refine.png", rows)
+    return 0
+
+
+def _plot(path: Path, rows: list[dict]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    datasets = list(dict.fromkeys(r["dataset"] for r in rows))
+    grads = list(dict.fromkeys(r["gradient"] for r in rows))
+    bars = [("CMA-ES start", None)] + [(f"refined ({g})", g) for g in grads]
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(datasets), 3.4), dpi=120)
+    width = 0.8 / len(bars)
+    for b, (label, g) in enumerate(bars):
+        vals, lo, hi = [], [], []
+        for ds in datasets:
+            r = next(r for r in rows if r["dataset"] == ds and (g is None or r["gradient"] == g))
+            t = r["start"] if g is None else r["refined"]
+            vals.append(t["score"])
+            lo.append(t["score"] - t["score_ci"][0])
+            hi.append(t["score_ci"][1] - t["score"])
+        x = np.arange(len(datasets)) + (b - (len(bars) - 1) / 2) * width
+        ax.bar(x, vals, width, yerr=[lo, hi], capsize=3, label=label)
+    ax.set_xticks(np.arange(len(datasets)), datasets)
+    ax.set_ylabel("held-out score (95% CI)")
+    ax.set_ylim(0.5, 1.02)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

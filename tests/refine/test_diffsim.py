@@ -1,0 +1,49 @@
+"""The short-horizon differentiable simulation: its gradient against finite differences, through torch."""
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+from wgripper.gripper.design import DesignSpace
+from wgripper.refine.diffsim import DiffSimObjective, ShortHorizonSim, SlipSurrogate
+
+
+@pytest.fixture(scope="module")
+def short_sim(bench):
+    # Cube and cylinder, neutral-ish fingers, the lift window: every world is in contact.
+    return ShortHorizonSim(bench.objects[:2], 1, 0.0, "design", seed=5, window="lift", horizon=30)
+
+
+def test_gradient_matches_finite_differences(short_sim):
+    space = DesignSpace()
+    rng = np.random.default_rng(1)
+    u = np.clip(space.neutral + rng.normal(0, 0.05, space.size), 0.05, 0.95)
+    value, grad, used = DiffSimObjective(short_sim, space).value_and_grad(u)
+    assert used == short_sim.world_count and np.isfinite(value) and np.linalg.norm(grad) > 0
+    c0 = space.to_control(u[None]).astype(np.float32)
+    direction = rng.normal(size=u.size)
+    direction /= np.linalg.norm(direction)
+    h = 3e-3
+    f = [short_sim.run(wp.array(space.to_control((u + s * h * direction)[None]).astype(np.float32), dtype=float),
+                       with_grad=False, prefix=c0)[0] for s in (1, -1)]
+    fd = -(f[0] - f[1]) / (2 * h)  # the objective is minus the slip
+    assert fd == pytest.approx(grad @ direction, rel=0.15, abs=1e-3 * np.linalg.norm(grad))
+
+
+def test_autograd_function_shares_memory_and_chains(short_sim):
+    space = DesignSpace()
+    u = torch.tensor(space.neutral, dtype=torch.float32, requires_grad=True)
+    control = space.to_control(u[None])
+    slip = SlipSurrogate.apply(control, short_sim)
+    slip.backward()
+    assert u.grad is not None and torch.isfinite(u.grad).all()
+    # The gradient wrt u is the chain through to_control: (H_MAX - H_MIN) times the control gradient.
+    assert float(u.grad.abs().sum()) > 0
+
+
+def test_bad_window_and_horizon(bench):
+    with pytest.raises(ValueError, match="window"):
+        ShortHorizonSim(bench.objects[:1], 1, 0.0, window="later")
+    with pytest.raises(ValueError, match="horizon"):
+        ShortHorizonSim(bench.objects[:1], 1, 0.0, horizon=0)

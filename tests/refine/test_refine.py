@@ -1,0 +1,76 @@
+"""Refinement: trust region, simulator checks, held-out judgement, and the CLI's errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wgripper.gripper.design import DesignSpace
+from wgripper.gripper.io import save_design
+from wgripper.refine.refine import RefineConfig, RunInfo, project, refine
+from wgripper.search.design_run import BUDGETS, CONFIG, DesignRunConfig
+
+
+@pytest.fixture
+def run_dir(tmp_path):
+    """A design-run folder as refinement reads it: config.toml and best_design.json."""
+    cfg = DesignRunConfig(dataset="boxes", dataset_count=5, seed=2, workers=1, search=BUDGETS["tiny"])
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / CONFIG).write_text(cfg.to_toml())
+    space = DesignSpace()
+    save_design(run / "best_design.json", space.neutral, space)
+    return run
+
+
+class TowardsOnes:
+    """A fake objective whose gradient always points to u = 1 (far outside any trust region)."""
+
+    name = "fake"
+
+    def __init__(self):
+        self.calls = 0
+
+    def value_and_grad(self, u):
+        self.calls += 1
+        return float(-np.sum((1 - u) ** 2)), 2 * (1 - u), 3
+
+
+def test_project_keeps_the_trust_region_and_bounds():
+    start = np.array([0.0, 0.5, 0.95])
+    u = project(np.array([-1.0, 2.0, 1.5]), start, 0.1)
+    assert np.allclose(u, [0.0, 0.6, 1.0])
+
+
+def test_refine_stays_in_the_trust_region_and_counts_the_budget(run_dir, tmp_path):
+    info = RunInfo.from_run(run_dir)
+    cfg = RefineConfig(steps=6, lr=0.05, trust_radius=0.05, check_every=2, check_objects=2, check_trials=1,
+                       patience=10, eval_trials=1, workers=1)
+    obj = TowardsOnes()
+    rep = refine(info, obj, cfg, tmp_path / "out", progress=False)
+    assert rep["steps"] == 6 and obj.calls == 6
+    assert rep["distance"] <= 0.05 + 1e-9
+    assert all(h["distance"] <= 0.05 + 1e-9 for h in rep["history"])
+    # Checks: the start and steps 2, 4, 6, each 2 objects x 1 trial; plus 3 trials per gradient call.
+    assert rep["sim_trials"] == 2 * 4 + 3 * 6
+    held = rep["held_out"]
+    assert held["start"]["trials"] == held["refined"]["trials"] == 1  # 1 test object x 1 trial
+    saved = json.loads((tmp_path / "out" / "refined_design.json").read_text())
+    assert len(saved["design"]) == info.space.size and (tmp_path / "out" / "refine.png").is_file()
+
+
+def test_refine_stops_at_the_budget(run_dir, tmp_path):
+    info = RunInfo.from_run(run_dir)
+    cfg = RefineConfig(steps=50, check_every=1, check_objects=2, check_trials=1, patience=100, eval_trials=1,
+                       budget=20, workers=1)
+    rep = refine(info, TowardsOnes(), cfg, tmp_path / "out", progress=False)
+    assert rep["stopped"] == "budget" and rep["sim_trials"] <= 20
+
+
+def test_bad_config_and_missing_run(tmp_path):
+    with pytest.raises(ValueError, match="trust_radius"):
+        RefineConfig(trust_radius=0.0)
+    with pytest.raises(ValueError, match="steps"):
+        RefineConfig(steps=0)
+    with pytest.raises(FileNotFoundError, match="not a design run"):
+        RunInfo.from_run(tmp_path)

@@ -1,0 +1,75 @@
+"""``wgripper refine``: local refinement of a run's best design through the GEN's (or diff-sim) gradient."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_refine_parser(sub) -> None:
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    r = sub.add_parser("refine", help="refine a run's best design by gradient ascent, judged in the simulator",
+                       formatter_class=fmt)
+    r.add_argument("run", help="design-run folder (its best design is the start)")
+    r.add_argument("--model", default=None, help="GEN model folder(s), comma-separated for an ensemble (gradient gen)")
+    r.add_argument("--gradient", default="gen", choices=["gen", "diffsim"], help="gradient source")
+    r.add_argument("--out", default=None, help="output folder (default RUN/refine-GRADIENT)")
+    r.add_argument("--steps", type=int, default=40, help="gradient steps at most")
+    r.add_argument("--lr", type=float, default=0.01, help="Adam step size (normalised design units)")
+    r.add_argument("--trust-radius", type=float, default=0.1, help="largest change of a design coordinate")
+    r.add_argument("--check-every", type=int, default=5, help="simulator check every N steps")
+    r.add_argument("--budget", type=int, default=0, help="simulator trials at most (0 = no limit)")
+    r.add_argument("--eval-trials", type=int, default=8, help="held-out trials per test object")
+    r.add_argument("--penalty", type=float, default=0.0, help="ensemble-spread penalty (with several models)")
+    r.add_argument("--samples", type=int, default=2, help="gen: poses per training object in the objective")
+    r.add_argument("--window", default="lift", choices=["close", "lift", "shake"], help="diffsim: window start")
+    r.add_argument("--horizon", type=int, default=400, help="diffsim: steps under the tape")
+    r.add_argument("--diff-objects", type=int, default=8, help="diffsim: training objects (2 trials each)")
+    r.add_argument("--physics", default="", help="checks and judgement in shifted physics, e.g. 'mu=0.3'")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--workers", type=int, default=2)
+    r.set_defaults(func=cmd_refine)
+
+
+def make_objective(args, info):
+    """The objective named by ``args.gradient`` for a run (GEN over training-object poses, or diff-sim)."""
+    train, _ = info.objects()
+    if args.gradient == "gen":
+        from ..learn.train import load_model
+        from .objectives import GenObjective, object_clouds
+
+        if not args.model:
+            raise ValueError("--gradient gen needs --model (a folder from 'wgripper gen train' or 'gen adapt')")
+        models = [load_model(m.strip())[0] for m in str(args.model).split(",") if m.strip()]
+        clouds = object_clouds(train.objects, args.samples, info.difficulty, info.preset, info.seed + 31)
+        return GenObjective(models, clouds, info.difficulty, info.space, penalty=args.penalty)
+    from .diffsim import DiffSimObjective, ShortHorizonSim
+
+    objs = train.objects[: max(1, args.diff_objects)]
+    model = ShortHorizonSim(objs, 2, info.difficulty, info.preset, seed=info.seed + 37, window=args.window,
+                            horizon=args.horizon)
+    return DiffSimObjective(model, info.space)
+
+
+def cmd_refine(args) -> int:
+    from ..learn.cli import parse_physics
+    from .refine import RefineConfig, RunInfo, refine
+
+    physics = parse_physics(args.physics)
+    cfg = RefineConfig(steps=args.steps, lr=args.lr, trust_radius=args.trust_radius, check_every=args.check_every,
+                       budget=args.budget, eval_trials=args.eval_trials, physics=physics, seed=args.seed,
+                       workers=args.workers)
+    info = RunInfo.from_run(args.run)
+    objective = make_objective(args, info)
+    out = Path(args.out or Path(args.run) / f"refine-{args.gradient}")
+    rep = refine(info, objective, cfg, out)
+    h = rep["held_out"]
+    for k in ("start", "refined"):
+        t = h[k]
+        print(f"{k:8s} score {t['score']:.3f} [{t['score_ci'][0]:.3f}, {t['score_ci'][1]:.3f}]  grasp {t['grasp']:.3f}  "
+              f"shake {t['shake']:.3f}  ({t['trials']} held-out trials)")
+    print(json.dumps({"stopped": rep["stopped"], "steps": rep["steps"], "sim_trials": rep["sim_trials"],
+                      "distance": round(rep["distance"], 4), "paired_difference": round(h["paired_difference"], 4)}))
+    print(f"wrote {out / 'refine.json'} and {out / 'refined_design.json'}")
+    return 0

@@ -1,0 +1,184 @@
+"""Short-horizon differentiable simulation: d(slip surrogate) / d(design) through ``wp.Tape``.
+
+A trial is simulated as usual (``TrialSimulator``, no gradient) up to the start of a window, e.g. the
+start of the shake (t = 2.0 s); from there ``horizon`` steps are recorded on a ``wp.Tape`` with one
+set of arrays per step (states, stick springs, slide, hand), so the adjoint of every kernel sees the
+values of its own step: the field tabulation of the design, our contact kernel, Newton's
+SemiImplicit integration and the force-bounded finger slide. The surrogate of failure is the slip,
+the mean squared displacement [mm^2] of the object's centre of mass relative to the pinch over the
+window, over the worlds that hold the object when the window starts. The gradient is truncated at the
+window start (the state there is taken as given): that is what "short horizon" means, and it is also
+the reason to use one: with explicit integration and stick-slip friction the adjoint grows with the
+horizon (``scripts/diffsim_report.py`` measures where it explodes).
+
+``SlipSurrogate`` wraps it as a ``torch.autograd.Function`` of the control heights: the control
+tensor is handed to Warp with ``wp.from_torch`` and the gradient comes back with ``wp.to_torch``, no
+copies, so the same optimiser can use this gradient or the GEN's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import warp as wp
+
+from ..config import get_preset
+from ..gripper.design import FINGER_DROP, DesignSpace
+from ..sim.scenario import make_scenario
+from ..sim.trials import TrialSimulator
+
+WINDOWS = {"close": 0.70, "lift": 1.10, "shake": 2.00}
+"""Window starts [s] (kernels.hand_schedule: CLOSE_START, LIFT_START, SHAKE_START)."""
+
+
+@wp.kernel
+def slip_loss(
+    q0: wp.array[wp.transform],
+    hand0: wp.array[wp.vec3],
+    q1: wp.array[wp.transform],
+    hand1: wp.array[wp.vec3],
+    weight: wp.array[float],
+    finger_drop: float,
+    loss: wp.array[float],
+):
+    """loss += weight * |(com1 - pinch1) - (com0 - pinch0)|^2 in mm^2."""
+    w = wp.tid()
+    drop = wp.vec3(0.0, 0.0, finger_drop)
+    r0 = wp.transform_get_translation(q0[w]) - (hand0[w] - drop)
+    r1 = wp.transform_get_translation(q1[w]) - (hand1[w] - drop)
+    d = (r1 - r0) * 1000.0
+    wp.atomic_add(loss, 0, weight[w] * wp.dot(d, d))
+
+
+class ShortHorizonSim:
+    """Trials of one design on fixed (object, pose) scenarios, with a differentiable window."""
+
+    def __init__(self, objects, trials: int, difficulty: float, preset: str = "design", seed: int = 0,
+                 window: str = "shake", horizon: int = 100, device: str | None = None) -> None:
+        if window not in WINDOWS:
+            raise ValueError(f"window must be one of {sorted(WINDOWS)}, got {window!r}")
+        if not isinstance(horizon, int) or horizon < 1:
+            raise ValueError(f"horizon must be a positive integer of steps, got {horizon!r}")
+        self.preset = get_preset(preset)
+        self.objects = list(objects)
+        self.trials = trials
+        self.scenario = make_scenario(self.objects, trials, self.preset.trial, difficulty, seed)
+        self.world_count = len(self.objects) * trials
+        self.o_idx = np.repeat(np.arange(len(self.objects)), trials)
+        self.t_idx = np.tile(np.arange(trials), len(self.objects))
+        self.sim = TrialSimulator(self.world_count, self.preset.sim, device)
+        self.dt = self.preset.sim.dt
+        self.start_step = int(round(WINDOWS[window] / self.dt))
+        self.horizon = horizon
+        self.window = window
+
+    def run(self, control: wp.array, with_grad: bool = True, prefix: np.ndarray | None = None
+            ) -> tuple[float, wp.Tape | None, wp.array]:
+        """Slip surrogate of design ``control`` ([1, 2, 5, 5] Warp array, metres); with its tape and loss.
+
+        prefix: control heights [1, 2, 5, 5] to simulate up to the window start with (default: the
+        same design). Holding it fixed makes the truncated gradient checkable by finite differences.
+        """
+        from ..kernels import finger_contact as fc
+        from ..kernels import finger_field as ff
+        from ..kernels import hand_schedule as hs
+
+        sim, trial, s = self.sim, self.preset.trial, self.preset.sim
+        W = self.world_count
+        dev = sim.device
+        sim.load(np.zeros(W, dtype=np.int64), self.o_idx, self.t_idx, self.objects,
+                 control.numpy() if prefix is None else prefix, self.scenario, trial)
+        for i in range(self.start_step):
+            sim._step(i % 2, trial)
+        a = self.start_step % 2
+        cap = sim._point_capacity
+        H = self.horizon
+        rg = with_grad
+        state0 = sim.states[a]
+        states = [sim.model.state(requires_grad=rg) for _ in range(H + 1)]
+        wp.copy(states[0].body_q, state0.body_q)
+        wp.copy(states[0].body_qd, state0.body_qd)
+        new = lambda dtype=float, shape=W: wp.zeros(shape, dtype=dtype, device=dev, requires_grad=rg)  # noqa: E731
+        stick = [wp.clone(sim.stick[a], requires_grad=rg)] + [new(wp.vec3, (W, cap, fc.STICK_SLOTS)) for _ in range(H)]
+        slide = [wp.clone(sim.slide, requires_grad=rg)] + [new() for _ in range(H)]
+        slide_vel = [wp.clone(sim.slide_vel, requires_grad=rg)] + [new() for _ in range(H)]
+        hand = [wp.clone(sim.hand_pos)] + [new(wp.vec3) for _ in range(H)]
+        hand_vel = [wp.clone(sim.hand_vel)] + [new(wp.vec3) for _ in range(H)]
+        finger_force = [new() for _ in range(H)]
+        penetration = wp.zeros(W, dtype=float, device=dev)
+        # The shake window counts the worlds whose grasp held (the label is set at t = 2.0 s, the window
+        # start): the others have nothing to slip from. Earlier windows count every world.
+        held = sim.grasp.numpy().astype(bool) if self.window == "shake" else np.ones(W, dtype=bool)
+        weight = wp.array((held / max(1, held.sum())).astype(np.float32), dtype=float, device=dev)
+        loss = wp.zeros(1, dtype=float, device=dev, requires_grad=rg)
+        table = wp.zeros(sim.field_table.shape, dtype=wp.vec3, device=dev, requires_grad=rg)
+        tape = wp.Tape() if rg else None
+        with tape if rg else _null():
+            ff.launch_tabulate(control, table)
+            for k in range(H):
+                sk = states[k]
+                wp.launch(
+                    fc.eval_finger_contact, dim=fc.contact_launch_dim(W, cap),
+                    inputs=[sk.body_q, sk.body_qd, sim.world_object, sim.world_design, sim.world_mu,
+                            sim.world_contact_scale, sim.object_point_start, sim.object_point_count,
+                            sim.object_radius, sim.point_position, sim.point_weight, table, hand[k], hand_vel[k],
+                            slide[k], slide_vel[k], stick[k], s.contact_ke, s.contact_kd, s.contact_kt,
+                            s.contact_kt_damp, trial.torsion_length, s.dt],
+                    outputs=[stick[k + 1], sk.body_f, finger_force[k], penetration], device=dev,
+                )
+                sim.solver.step(sk, states[k + 1], sim.control, None, s.dt)
+                wp.launch(
+                    hs.advance_slide_and_hand, dim=W,
+                    inputs=[self.start_step + k + 1, sim.world_hover_z, sim.world_grasp_z, sim.world_difficulty,
+                            sim.world_grip, finger_force[k], slide[k], slide_vel[k], s.dt, trial.lift_height,
+                            trial.shake_amplitude, trial.max_slide, trial.close_time,
+                            2.0 * trial.finger_mass * s.finger_inertia_scale, s.drive_kp, s.drive_kd],
+                    outputs=[slide[k + 1], slide_vel[k + 1], hand[k + 1], hand_vel[k + 1]], device=dev,
+                )
+            wp.launch(slip_loss, dim=W, inputs=[states[0].body_q, hand[0], states[H].body_q, hand[H], weight,
+                                                FINGER_DROP], outputs=[loss], device=dev)
+        self._keep = (states, stick, slide, slide_vel, hand, hand_vel, finger_force, table)  # alive for backward
+        self.held = int(held.sum())
+        return float(loss.numpy()[0]), tape, loss
+
+
+class _null:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class SlipSurrogate(torch.autograd.Function):
+    """control [1, 2, 5, 5] (torch, metres) -> slip surrogate [mm^2] (torch scalar); backward via wp.Tape."""
+
+    @staticmethod
+    def forward(ctx, control: torch.Tensor, model: ShortHorizonSim) -> torch.Tensor:
+        wp.init()
+        ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32, requires_grad=True)
+        value, ctx.tape, ctx.loss = model.run(ctx.control, with_grad=True)
+        return torch.tensor(value, dtype=control.dtype)
+
+    @staticmethod
+    def backward(ctx, grad_out: torch.Tensor):
+        ctx.tape.backward(loss=ctx.loss)
+        grad = wp.to_torch(ctx.control.grad).clone() * grad_out
+        ctx.tape.zero()
+        return grad, None
+
+
+class DiffSimObjective:
+    """Minus the slip surrogate of ``ShortHorizonSim`` as a refinement objective (higher is better)."""
+
+    name = "diffsim"
+
+    def __init__(self, model: ShortHorizonSim, space: DesignSpace | None = None) -> None:
+        self.model = model
+        self.space = space or DesignSpace()
+
+    def value_and_grad(self, u: np.ndarray) -> tuple[float, np.ndarray, int]:
+        x = torch.tensor(u, dtype=torch.float32, requires_grad=True)
+        slip = SlipSurrogate.apply(self.space.to_control(x[None]), self.model)
+        (-slip).backward()
+        return -float(slip.detach()), x.grad.numpy().astype(np.float64), self.model.world_count
