@@ -40,3 +40,20 @@ def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path):
 def test_missing_dataset_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="gen dataset"):
         load_columns(tmp_path)
+
+
+def test_resumed_training_continues_exactly(small_dataset, tmp_path):
+    import torch
+
+    out, _ = small_dataset
+    cfg = TrainConfig(epochs=3, hidden=16, steps=1)
+    straight = train(cfg, out, tmp_path / "a", progress=False)
+    part = train(cfg, out, tmp_path / "b", progress=False, stop_after=1)
+    assert part["stopped_after"] == 1
+    resumed = train(cfg, out, tmp_path / "b", progress=False, resume=True)
+    assert [h["train_loss"] for h in resumed["history"]] == [h["train_loss"] for h in straight["history"]]
+    a, _ = load_model(tmp_path / "a")
+    b, _ = load_model(tmp_path / "b")
+    assert all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
+    with pytest.raises(ValueError, match="another config"):
+        train(TrainConfig(epochs=4, hidden=16, steps=1), out, tmp_path / "b", progress=False, resume=True)

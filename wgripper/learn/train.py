@@ -143,8 +143,17 @@ def build_model(cfg: TrainConfig):
     raise ValueError(f"model must be 'gen' or 'deepsets', got {cfg.model!r}")
 
 
-def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: bool = True) -> dict:
-    """Train one model on a dataset; keeps the epoch with the best validation loss; writes the model dir."""
+TRAIN_STATE = "train_state.pt"
+
+
+def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: bool = True, resume: bool = False,
+          stop_after: int | None = None) -> dict:
+    """Train one model on a dataset; keeps the epoch with the best validation loss; writes the model dir.
+
+    After every epoch OUT/train_state.pt holds everything needed to continue (weights, optimiser,
+    schedule, data order, history); ``resume=True`` continues from it exactly. ``stop_after`` ends the
+    call after that many epochs in total (a test's stand-in for a killed run).
+    """
     from tqdm import tqdm
 
     torch.set_num_threads(cfg.threads)
@@ -165,10 +174,22 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         opt, lambda k: 0.05 + 0.95 * 0.5 * (1 + math.cos(math.pi * min(k, total_steps) / total_steps)))
     lossf = torch.nn.BCEWithLogitsLoss()
     rng = np.random.default_rng(cfg.seed)
-    history, best, best_state = [], float("inf"), None
-    t0 = time.perf_counter()
+    history, best, best_state, start = [], float("inf"), None, 0
+    if resume:
+        if not (out / TRAIN_STATE).is_file():
+            raise FileNotFoundError(f"{out}: no {TRAIN_STATE} to resume from")
+        st = torch.load(out / TRAIN_STATE, weights_only=True)
+        if st["config"] != asdict(cfg):
+            raise ValueError(f"{out}: the saved training used another config {st['config']}; not resuming")
+        model.load_state_dict(st["model"])
+        opt.load_state_dict(st["opt"])
+        sched.load_state_dict(st["sched"])
+        rng.bit_generator.state = st["rng"]
+        history, best, best_state, start = st["history"], st["best"], st["best_state"], st["epoch"]
+    t0 = time.perf_counter() - (history[-1]["wall_s"] if history else 0.0)
     train_idx = splits["train"]
-    bar = tqdm(range(cfg.epochs), desc=f"train {cfg.model}", disable=not progress)
+    end = cfg.epochs if stop_after is None else min(cfg.epochs, stop_after)
+    bar = tqdm(range(start, end), desc=f"train {cfg.model}", disable=not progress, initial=start, total=cfg.epochs)
     for epoch in bar:
         model.train()
         order = rng.permutation(train_idx)
@@ -193,6 +214,12 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
             best = val
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
             save_model(model, cfg, out)
+        _save_state(out / TRAIN_STATE, {"epoch": epoch + 1, "model": model.state_dict(), "opt": opt.state_dict(),
+                                        "sched": sched.state_dict(), "rng": rng.bit_generator.state,
+                                        "history": history, "best": best, "best_state": best_state,
+                                        "config": asdict(cfg)})
+    if end < cfg.epochs:
+        return {"config": asdict(cfg), "stopped_after": end, "history": history}
     model.load_state_dict(best_state)
     wall = time.perf_counter() - t0
     report = {"config": asdict(cfg), "train_rows": int(len(train_idx)), "wall_s": wall, "history": history,
@@ -200,6 +227,14 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
     write_json(out / "report.json", report)
     _curves(out / "curves.png", history)
     return report
+
+
+def _save_state(path: Path, state: dict) -> None:
+    import io
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def save_model(model, cfg: TrainConfig, out: Path) -> None:
