@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     p.add_argument("--runs", nargs="+", required=True)
     p.add_argument("--out", required=True)
     p.add_argument("--budget", type=int, default=1200)
-    p.add_argument("--steps", type=int, default=40)
+    p.add_argument("--steps", type=int, default=100)
     p.add_argument("--eval-trials", type=int, default=16)
     p.add_argument("--gradients", default="gen,diffsim")
     p.add_argument("--workers", type=int, default=2)
@@ -45,7 +45,9 @@ def main(argv=None) -> int:
             cfg = RefineConfig(steps=args.steps, budget=args.budget, eval_trials=args.eval_trials, workers=args.workers)
             rep = refine(info, make_objective(ns, info), cfg, out / f"{info.dataset}-{gradient}", progress=False)
             h = rep["held_out"]
+            summary = json.loads((Path(run) / "summary.json").read_text())
             rows.append({"run": run, "dataset": info.dataset, "gradient": gradient, "start": h["start"],
+                         "start_sim_trials": summary.get("simulated_trials"),
                          "refined": h["refined"], "paired_difference": h["paired_difference"],
                          "paired_difference_ci": h["paired_difference_ci"], "sim_trials": rep["sim_trials"],
                          "held_out_trials": rep["held_out_trials"], "steps": rep["steps"], "stopped": rep["stopped"],
@@ -56,13 +58,13 @@ def main(argv=None) -> int:
     result = {"command": " ".join(["python", "scripts/refine_report.py"] + (argv if argv is not None else sys.argv[1:])),
               "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "rows": rows}
     write_json(out / "refine.json", result)
-    lines = ["| dataset | gradient | start (CMA-ES) | refined | paired difference | simulator trials | steps |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| dataset | gradient | start (CMA-ES) | refined | paired difference | CMA-ES trials | refinement trials | steps |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         s, f, ci = r["start"], r["refined"], r["paired_difference_ci"]
         lines.append(f"| {r['dataset']} | {r['gradient']} | {s['score']:.3f} [{s['score_ci'][0]:.3f}, {s['score_ci'][1]:.3f}] | "
                      f"{f['score']:.3f} [{f['score_ci'][0]:.3f}, {f['score_ci'][1]:.3f}] | {r['paired_difference']:+.3f} "
-                     f"[{ci[0]:+.3f}, {ci[1]:+.3f}] | {r['sim_trials']} | {r['steps']} ({r['stopped']}) |")
+                     f"[{ci[0]:+.3f}, {ci[1]:+.3f}] | {r['start_sim_trials']} | {r['sim_trials']} | {r['steps']} ({r['stopped']}) |")
     (out / "refine.md").write_text("\n".join(lines) + "\n")
     _plot(out / "refine.png", rows)
     return 0

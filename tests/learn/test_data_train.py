@@ -57,3 +57,24 @@ def test_resumed_training_continues_exactly(small_dataset, tmp_path):
     assert all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
     with pytest.raises(ValueError, match="another config"):
         train(TrainConfig(epochs=4, hidden=16, steps=1), out, tmp_path / "b", progress=False, resume=True)
+
+
+def test_dataset_gathers_logged_trials_of_a_run(tmp_path):
+    from wgripper.search.design_run import BUDGETS, DesignRunConfig, run_design
+
+    run = tmp_path / "run"
+    run_design(DesignRunConfig(dataset="boxes", dataset_count=5, seed=1, workers=1, search=BUDGETS["tiny"]), run,
+               evaluate=False)
+    meta = generate_dataset(DatasetConfig(families=("boxes",), designs=4, objects_per_family=5, workers=1,
+                                          logs_per_run=10), tmp_path / "d", runs=[run])
+    data = load_columns(tmp_path / "d")
+    assert meta["rows"] == 4 * 5 + 10 and meta["logged_rows"] == 10
+    logged = data["design_id"] == -1
+    assert logged.sum() == 10 and set(data["split"][logged]) <= {"train", "new_gripper"}
+    assert np.isfinite(data["object_points"][logged]).all()
+    # The logged rows carry the logs' labels and designs.
+    import glob
+
+    logs = [np.load(f) for f in sorted(glob.glob(str(run / "trials" / "gen_*.npz")))]
+    designs = np.concatenate([lg["design"] for lg in logs])
+    assert all((designs == u).all(axis=1).any() for u in data["design"][logged])
