@@ -9,7 +9,11 @@ Per run (its best design u, its training objects, d = D):
   floor (cosine of two independent FD estimates);
 - gen: the gradient of the GEN's predicted score over the objects' poses;
 - diffsim: the gradient of minus the slip surrogate over a short window (--window, --horizon);
-- cosines between them, and seconds per gradient.
+- cosines between them, and seconds per gradient;
+- a directional check: the simulated slope of the score along each gradient's direction (and along
+  the FD estimate's and two random directions) on every training object, with 95% intervals. With
+  binary outcomes and 50 coordinates the coordinate-wise FD estimate is mostly noise (see its noise
+  floor); the slopes say whether a direction actually ascends.
 Then the horizon study on the first run: gradient norm and agreement with finite differences of the
 surrogate itself (the truncated gradient's own check) for growing horizons, to show where it explodes.
 Prints JSON and writes it to --out.
@@ -50,6 +54,28 @@ def fd_gradient(ex, u: np.ndarray, objs: tuple, trials: int, d: float, seed: int
     return (s[:n] - s[n:]) / np.asarray(steps)
 
 
+def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: float, trials: int, d: float,
+                       seed: int, workers: int) -> dict:
+    """Slope of the simulated score along each unit direction: (f(u + t v) - f(u - t v)) / 2 t on every
+    object x ``trials`` (all designs on the same trials), with a 95% interval from the paired trials."""
+    from wgripper.sim.executor import BatchRequest, make_executor
+
+    names = list(directions)
+    designs = []
+    for n in names:
+        v = directions[n] / max(np.linalg.norm(directions[n]), 1e-12)
+        designs += [np.clip(u + step * v, 0, 1), np.clip(u - step * v, 0, 1)]
+    with make_executor(objects, preset, workers) as ex:
+        res = ex.evaluate(BatchRequest(np.stack(designs), tuple(range(len(objects))), trials, d, seed))
+    out = {}
+    for i, n in enumerate(names):
+        diff = (res.score[2 * i] - res.score[2 * i + 1]).ravel() / (2 * step)
+        half = 1.96 * diff.std(ddof=1) / np.sqrt(diff.size)
+        out[n] = {"slope": float(diff.mean()), "ci": [float(diff.mean() - half), float(diff.mean() + half)],
+                  "trials": int(2 * diff.size)}
+    return out
+
+
 def main(argv=None) -> int:
     import warp as wp
 
@@ -71,6 +97,8 @@ def main(argv=None) -> int:
     p.add_argument("--window", default="lift")
     p.add_argument("--horizon", type=int, default=100)
     p.add_argument("--horizons", default="10,25,50,100,200,400,800")
+    p.add_argument("--dir-step", type=float, default=0.25, help="directional check: step along a unit direction")
+    p.add_argument("--dir-trials", type=int, default=8, help="directional check: trials per training object")
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args(argv)
     quiet_warp()
@@ -102,8 +130,15 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         _, g_ds, _ = ds_obj.value_and_grad(u)
         ds_s = time.perf_counter() - t0
+        # Directional check in the simulator, independent of the FD trials: the slope of the simulated
+        # score along each gradient's direction (and along random ones, whose expected slope is 0).
+        directions = {"gen": g_gen, "diffsim": g_ds, "fd": fd}
+        for k in range(2):
+            directions[f"random{k}"] = rng.normal(size=u.size)
+        slopes = directional_slopes(train.objects, preset, u, directions, args.dir_step, args.dir_trials,
+                                    info.difficulty, 3003, args.workers)
         rows.append({
-            "run": run, "dataset": info.dataset, "fd_trials_per_estimate": 2 * u.size * len(objs) * args.fd_trials,
+            "run": run, "dataset": info.dataset, "directional_slopes": slopes, "fd_trials_per_estimate": 2 * u.size * len(objs) * args.fd_trials,
             "fd_wall_s": fd_s, "fd_noise_floor_cosine": cosine(fd_a, fd_b),
             "cos_gen_fd": cosine(g_gen, fd), "cos_diffsim_fd": cosine(g_ds, fd), "cos_gen_diffsim": cosine(g_gen, g_ds),
             "gen_s_per_gradient": gen_s, "diffsim_s_per_gradient": ds_s, "diffsim_worlds": sims.world_count,

@@ -18,8 +18,9 @@ adversarial examples do), in two layers:
 2. Interleaved simulator checks: every ``check_every`` steps the current design is simulated on
    validation trials of training objects (the same trials each time, so the comparison with the start
    design is paired). The refined design is the best design *by those checks*, never by the model's
-   own prediction; refinement stops after ``patience`` checks without improvement or when the
-   simulator budget is spent.
+   own prediction, and only one whose paired gain over the start exceeds ``check_margin`` standard
+   errors; refinement stops after ``patience`` checks without improvement or when the simulator
+   budget is spent.
 
 The result is then judged once on held-out trials (the dataset's test objects, a new seed, d = D),
 start and refined design on the very same trials.
@@ -67,11 +68,15 @@ class RefineConfig:
     """Largest change of any design coordinate from the start design (L-infinity ball)."""
     check_every: int = 5
     """Simulator check every this many steps."""
-    check_objects: int = 16
+    check_objects: int = 32
     """Training objects of a check."""
     check_trials: int = 4
     """Trials per object of a check."""
-    patience: int = 3
+    check_margin: float = 1.0
+    """A checked design replaces the best only if its paired gain over the start exceeds this many
+    standard errors (a check of 128 trials has a standard error of about 0.02: without a margin the
+    best of several checks is the luckiest, not the best)."""
+    patience: int = 4
     """Checks without improvement before stopping."""
     budget: int = 0
     """Simulator trials at most (checks plus any the gradient itself simulates); 0 = no limit."""
@@ -171,15 +176,16 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     t0 = time.perf_counter()
     with make_executor(train.objects, preset, cfg.workers) as ex:
 
-        def check(u: np.ndarray) -> float:
+        def check(u: np.ndarray) -> np.ndarray:
             nonlocal spent
             res = ex.evaluate(BatchRequest(u[None], check_objs, cfg.check_trials, info.difficulty, check_seed))
             spent += res.layout.world_count
-            return float(res.score.mean())
+            return res.score[0].ravel()
 
         per_check = len(check_objs) * cfg.check_trials
-        start_check = check(info.start)
-        best_u, best_check, since_best = info.start.copy(), start_check, 0
+        start_scores = check(info.start)
+        start_check = float(start_scores.mean())
+        best_u, best_check, best_margin, since_best = info.start.copy(), start_check, 0.0, 0
         opt = Adam(info.start, cfg.lr)
         u = info.start.copy()
         bar = tqdm(range(1, cfg.steps + 1), desc=f"refine ({objective.name})", disable=not progress)
@@ -201,10 +207,17 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
                     history.append(row)
                     stop = "budget"
                     break
-                row["check"] = check(u)
+                scores = check(u)
+                row["check"] = float(scores.mean())
                 row["sim_trials"] = spent
-                if row["check"] > best_check:
-                    best_u, best_check, since_best = u.copy(), row["check"], 0
+                # Paired with the start on the same trials; a design is taken only if it beats the start
+                # by more than one standard error of the paired difference, and beats the best so far.
+                diff = scores - start_scores
+                se = float(diff.std(ddof=1) / np.sqrt(diff.size)) if diff.size > 1 else 0.0
+                margin = float(diff.mean()) - cfg.check_margin * se
+                row["check_margin"] = margin
+                if margin > 0.0 and margin > best_margin:
+                    best_u, best_check, best_margin, since_best = u.copy(), row["check"], margin, 0
                 else:
                     since_best += 1
             history.append(row)
@@ -227,7 +240,8 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     report = {
         "run": str(info.run), "dataset": info.dataset, "objective": objective.name, "config": asdict(cfg),
         "difficulty": info.difficulty, "stopped": stop, "steps": len(history),
-        "check": {"start": start_check, "refined": best_check, "objects": len(check_objs), "trials_per_object": cfg.check_trials},
+        "check": {"start": start_check, "refined": best_check, "margin": best_margin, "objects": len(check_objs),
+                  "trials_per_object": cfg.check_trials},
         "held_out": {"seed": info.eval_seed, "test_objects": len(test), "trials_per_object": cfg.eval_trials,
                      "start": success_table(res.score[0], res.grasp[0], res.shake[0]),
                      "refined": success_table(res.score[1], res.grasp[1], res.shake[1]),
