@@ -7,8 +7,8 @@
 1. --real-trials adaptation trials: the run's design, neutral and perturbations of the run's design
    on training objects, written as a real trial log (docs/refine.md) and read back through it;
 2. evaluation trials: other perturbations on the test objects (never adapted on);
-3. ``wgripper gen adapt``'s path: node positions only (weights frozen); GEN accuracy on the evaluation
-   trials before and after;
+3. ``wgripper gen adapt``'s path: node positions (weights frozen), then optionally the decoder
+   (--decoder-steps); GEN accuracy on the evaluation trials before and after;
 4. success in reality on held-out trials (test objects, fresh seed) of (a) the simulation-only design,
    (b) the design refined through the adapted GEN and (c) refined through the unadapted GEN, the
    refinements' checks also run in reality and counted as real trials.
@@ -64,6 +64,7 @@ def main(argv=None) -> int:
     p.add_argument("--real-trials", type=int, default=300)
     p.add_argument("--check-budget", type=int, default=480, help="real trials the refinement checks may use")
     p.add_argument("--steps", type=int, default=40)
+    p.add_argument("--decoder-steps", type=int, default=0, help="decoder-only steps after the nodes (0 = nodes only)")
     p.add_argument("--eval-trials", type=int, default=16)
     p.add_argument("--out", required=True)
     p.add_argument("--seed", type=int, default=0)
@@ -105,7 +106,8 @@ def main(argv=None) -> int:
     write_real_log(out / "real_eval.csv", eval_rows)
     # 3. Adapt (node positions only) through the log format; accuracy before and after on the eval trials.
     adapted = out / "gen_adapted"
-    adapt_rep = adapt(args.model, out / "real_adapt.csv", adapted, steps=200, holdout=0.0, seed=args.seed)
+    adapt_rep = adapt(args.model, out / "real_adapt.csv", adapted, decoder_steps=args.decoder_steps, holdout=0.0,
+                      seed=args.seed)
     ev = read_real_log(out / "real_eval.csv")
     batches = Batches(ev)
     split = {"reality_eval": np.arange(len(ev["grasp"]))}
@@ -124,7 +126,7 @@ def main(argv=None) -> int:
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "run": args.run, "reality": dict(physics),
         "real_trials_adaptation": len(rows), "real_trials_eval": len(eval_rows),
         "gen_accuracy": {"before": acc_before, "after": acc_after},
-        "node_shift_mm": 1000 * adapt_rep["node_shift_m"],
+        "node_shift_mm": 1000 * adapt_rep["node_shift_m"], "decoder_steps": args.decoder_steps,
         "success_in_reality": {
             "sim_only_design": r_ad["held_out"]["start"],
             "refined_adapted_gen": r_ad["held_out"]["refined"],

@@ -113,7 +113,7 @@ def read_real_log(path: str | Path, object_points: int = 128) -> dict[str, np.nd
     return out
 
 
-def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int = 200, lr: float = 3e-3,
+def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int = 100, lr: float = 1e-3,
           decoder_steps: int = 0, decoder_lr: float = 3e-4, holdout: float = 0.25, seed: int = 0) -> dict:
     """Adapt a GEN to a real log: node positions only (weights frozen), then optionally the decoder.
 
