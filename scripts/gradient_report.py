@@ -179,7 +179,32 @@ def main(argv=None) -> int:
               "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "fd_step": args.h,
               "designs": rows, "horizons": horizons}
     write_json(Path(args.out), result)
+    plot_horizons(Path(args.out).with_suffix(".png"), horizons)
     return 0
+
+
+def plot_horizons(path: Path, horizons: list[dict]) -> None:
+    """Gradient norm and relative error against finite differences, per window, over the horizon."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2), dpi=120)
+    for window in dict.fromkeys(h["window"] for h in horizons):
+        rows = [h for h in horizons if h["window"] == window]
+        ms = [1000 * h["horizon_s"] for h in rows]
+        axes[0].loglog(ms, [h["grad_norm"] for h in rows], "o-", label=window)
+        axes[1].loglog(ms, [max(h["rel_error_fd_1e-3"], 1e-3) for h in rows], "o-", label=window)
+    axes[0].set_ylabel("|gradient| (slip surrogate)")
+    axes[1].set_ylabel("relative error vs finite differences")
+    for ax in axes:
+        ax.set_xlabel("horizon [ms]")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -74,3 +74,19 @@ def test_bad_config_and_missing_run(tmp_path):
         RefineConfig(steps=0)
     with pytest.raises(FileNotFoundError, match="not a design run"):
         RunInfo.from_run(tmp_path)
+
+
+def test_refine_cli_through_a_gen(run_dir, tmp_path, capsys):
+    from wgripper.cli import main
+    from wgripper.learn.train import TrainConfig, build_model, save_model
+
+    cfg = TrainConfig(hidden=8, steps=1)
+    save_model(build_model(cfg), cfg, tmp_path / "m")
+    out = tmp_path / "r"
+    argv = ["refine", str(run_dir), "--model", str(tmp_path / "m"), "--steps", "2", "--check-every", "1",
+            "--eval-trials", "1", "--workers", "1", "--samples", "1", "--out", str(out)]
+    assert main(argv) == 0
+    rep = json.loads((out / "refine.json").read_text())
+    assert rep["objective"] == "gen" and rep["steps"] == 2 and len(rep["history"]) == 2
+    assert all(np.isfinite(h["grad_norm"]) and h["grad_norm"] > 0 for h in rep["history"])
+    assert "held-out trials" in capsys.readouterr().out
