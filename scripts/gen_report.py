@@ -26,6 +26,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--epochs", type=int, default=12)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--mirror", action="store_true", help="x-mirror augmentation for both models")
     args = p.parse_args(argv)
     quiet_warp()
     out = Path(args.out)
@@ -33,7 +34,8 @@ def main(argv=None) -> int:
     times = {}
     for model in ("gen", "deepsets"):
         t0 = time.time()
-        rep = train(TrainConfig(model=model, epochs=args.epochs, seed=args.seed), args.data, out / model)
+        rep = train(TrainConfig(model=model, epochs=args.epochs, seed=args.seed, mirror=args.mirror), args.data,
+                    out / model)
         rows[model] = rep["metrics"]
         times[model] = {"wall_s": time.time() - t0, "train_rows": rep["train_rows"]}
     data = load_columns(args.data)

@@ -135,7 +135,7 @@ def main(argv=None) -> int:
             "paired_difference_unadapted": [r_un["held_out"]["paired_difference"], r_un["held_out"]["paired_difference_ci"]],
         },
         "real_trials_refinement_checks": {"adapted": r_ad["sim_trials"], "unadapted": r_un["sim_trials"]},
-        "held_out_trials_per_design": r_ad["held_out_trials"] // 2,
+        "held_out_trials_per_design": r_ad["held_out_trials_per_design"],
     }
     write_json(out / "reality.json", report)
     plot(out / "reality.png", report)

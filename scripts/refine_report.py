@@ -50,7 +50,8 @@ def main(argv=None) -> int:
                          "start_sim_trials": summary.get("simulated_trials"),
                          "refined": h["refined"], "paired_difference": h["paired_difference"],
                          "paired_difference_ci": h["paired_difference_ci"], "sim_trials": rep["sim_trials"],
-                         "held_out_trials": rep["held_out_trials"], "steps": rep["steps"], "stopped": rep["stopped"],
+                         "held_out_trials_per_design": rep["held_out_trials_per_design"], "last_iterate": h["last_iterate"],
+                         "steps": rep["steps"], "stopped": rep["stopped"],
                          "distance": rep["distance"], "search_wall_s": rep["search_wall_s"],
                          "check": rep["check"]})
             print(json.dumps({k: rows[-1][k] for k in ("dataset", "gradient", "paired_difference", "sim_trials",
@@ -58,13 +59,13 @@ def main(argv=None) -> int:
     result = {"command": " ".join(["python", "scripts/refine_report.py"] + (argv if argv is not None else sys.argv[1:])),
               "date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "rows": rows}
     write_json(out / "refine.json", result)
-    lines = ["| dataset | gradient | start (CMA-ES) | refined | paired difference | CMA-ES trials | refinement trials | steps |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| dataset | gradient | start (CMA-ES) | refined | paired difference | last iterate (unchecked) | "
+             "CMA-ES trials | refinement trials | steps |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        s, f, ci = r["start"], r["refined"], r["paired_difference_ci"]
+        s, f, ci, last = r["start"], r["refined"], r["paired_difference_ci"], r["last_iterate"]
         lines.append(f"| {r['dataset']} | {r['gradient']} | {s['score']:.3f} [{s['score_ci'][0]:.3f}, {s['score_ci'][1]:.3f}] | "
                      f"{f['score']:.3f} [{f['score_ci'][0]:.3f}, {f['score_ci'][1]:.3f}] | {r['paired_difference']:+.3f} "
-                     f"[{ci[0]:+.3f}, {ci[1]:+.3f}] | {r['start_sim_trials']} | {r['sim_trials']} | {r['steps']} ({r['stopped']}) |")
+                     f"[{ci[0]:+.3f}, {ci[1]:+.3f}] | {last['score']:.3f} [{last['score_ci'][0]:.3f}, {last['score_ci'][1]:.3f}] | {r['start_sim_trials']} | {r['sim_trials']} | {r['steps']} ({r['stopped']}) |")
     (out / "refine.md").write_text("\n".join(lines) + "\n")
     _plot(out / "refine.png", rows)
     return 0

@@ -78,3 +78,19 @@ def test_dataset_gathers_logged_trials_of_a_run(tmp_path):
     logs = [np.load(f) for f in sorted(glob.glob(str(run / "trials" / "gen_*.npz")))]
     designs = np.concatenate([lg["design"] for lg in logs])
     assert all((designs == u).all(axis=1).any() for u in data["design"][logged])
+
+
+def test_mirror_swaps_fingers_and_is_an_involution():
+    import torch
+
+    from wgripper.learn.train import mirror_x
+
+    pts = torch.randn(3, 5, 3)
+    flags = torch.tensor([0, 0, 1, 1, 2]).expand(3, -1)
+    rows = torch.tensor([True, False, True])
+    p1, f1 = mirror_x(pts, flags, rows)
+    assert torch.equal(p1[1], pts[1]) and torch.equal(f1[1], flags[1])
+    assert torch.equal(p1[0, :, 0], -pts[0, :, 0]) and torch.equal(p1[0, :, 1:], pts[0, :, 1:])
+    assert f1[0].tolist() == [1, 1, 0, 0, 2]
+    p2, f2 = mirror_x(p1, f1, rows)
+    assert torch.equal(p2, pts) and torch.equal(f2, flags)

@@ -20,7 +20,7 @@ from ..gripper.design import DesignSpace
 from ..util import atomic_write_bytes, write_json
 from .data import load_columns
 from .gen import MODELS
-from .points import FLAG_OBJECT, finger_cloud, finger_flags, pad_samples
+from .points import FLAG_LEFT, FLAG_OBJECT, FLAG_RIGHT, finger_cloud, finger_flags, pad_samples
 
 log = logging.getLogger(__name__)
 
@@ -40,6 +40,9 @@ class TrainConfig:
     hidden: int = 64
     steps: int = 4
     val_fraction: float = 0.1
+    mirror: bool = False
+    """Augment: each training batch mirrors a random half of its rows in x with the fingers' flags
+    swapped. The protocol is symmetric under that mirror (fingers close along x from both sides)."""
     seed: int = 0
     threads: int = 2
 
@@ -62,6 +65,16 @@ class Batches:
     def get(self, idx: torch.Tensor):
         pts = torch.cat([self.fingers[self.design_index[idx]], self.objects[idx]], 1)
         return pts, self.flags.expand(len(idx), -1), self.d[idx], self.y[idx]
+
+
+def mirror_x(points: torch.Tensor, flags: torch.Tensor, rows: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The chosen rows mirrored in x (x -> -x), left and right finger flags swapped."""
+    points = points.clone()
+    points[rows, :, 0] = -points[rows, :, 0]
+    flags = flags.clone()
+    f = flags[rows]
+    flags[rows] = torch.where(f == FLAG_LEFT, FLAG_RIGHT, torch.where(f == FLAG_RIGHT, FLAG_LEFT, f))
+    return points, flags
 
 
 def split_indices(data: dict[str, np.ndarray], val_fraction: float, seed: int) -> dict[str, np.ndarray]:
@@ -196,6 +209,8 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         total = 0.0
         for s in range(0, len(order), cfg.batch):
             pts, fl, d, y = batches.get(torch.as_tensor(order[s:s + cfg.batch]))
+            if cfg.mirror:
+                pts, fl = mirror_x(pts, fl, torch.as_tensor(rng.random(len(y)) < 0.5))
             loss = lossf(model(pts, fl, d), y)
             opt.zero_grad()
             loss.backward()

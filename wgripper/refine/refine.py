@@ -230,8 +230,9 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
                 break
     search_s = time.perf_counter() - t0
     # Held-out judgement: test objects, a seed neither the run nor the checks used, start vs refined paired.
+    # The last iterate is judged too: what the gradient alone would have shipped, without the checks.
     with make_executor(test.objects, preset, cfg.workers) as ex:
-        res = ex.evaluate(BatchRequest(np.stack([info.start, best_u]), tuple(range(len(test))), cfg.eval_trials,
+        res = ex.evaluate(BatchRequest(np.stack([info.start, best_u, u]), tuple(range(len(test))), cfg.eval_trials,
                                        info.difficulty, info.eval_seed))
     # Paired: both designs met the very same trials, so the per-trial difference has a tighter interval.
     d = (res.score[1] - res.score[0]).ravel()
@@ -245,8 +246,10 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
         "held_out": {"seed": info.eval_seed, "test_objects": len(test), "trials_per_object": cfg.eval_trials,
                      "start": success_table(res.score[0], res.grasp[0], res.shake[0]),
                      "refined": success_table(res.score[1], res.grasp[1], res.shake[1]),
+                     "last_iterate": success_table(res.score[2], res.grasp[2], res.shake[2]),
                      "paired_difference": diff[0], "paired_difference_ci": [diff[1], diff[2]]},
-        "sim_trials": spent, "held_out_trials": int(res.layout.world_count), "search_wall_s": search_s,
+        "sim_trials": spent, "held_out_trials": int(res.layout.world_count),
+        "held_out_trials_per_design": int(res.layout.world_count) // 3, "search_wall_s": search_s,
         "distance": float(np.abs(best_u - info.start).max()), "history": history,
     }
     from ..search.design_run import export_run_fingers
