@@ -1,6 +1,6 @@
 """GEN against its baselines on one dataset: trains GEN and DeepSets, adds the base rate; prints JSON.
 
-    python scripts/gen_report.py --data runs/gen/data --out runs/gen/report --epochs 12
+    python scripts/gen_report.py --data runs/gen/data2 --out runs/gen/report3 --epochs 12
 
 Writes OUT/report.json and OUT/report.md with accuracy, balanced accuracy, ROC AUC and calibration
 error (ECE) for grasp and shake on the new-gripper and new-object splits, and the training time.
@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True)
     p.add_argument("--epochs", type=int, default=12)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--mirror", action="store_true", help="x-mirror augmentation for both models")
+    p.add_argument("--no-mirror", dest="mirror", action="store_false", help="no x-mirror augmentation (both models)")
     args = p.parse_args(argv)
     quiet_warp()
     out = Path(args.out)

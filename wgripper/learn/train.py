@@ -40,7 +40,7 @@ class TrainConfig:
     hidden: int = 64
     steps: int = 4
     val_fraction: float = 0.1
-    mirror: bool = False
+    mirror: bool = True
     """Augment: each training batch mirrors a random half of its rows in x with the fingers' flags
     swapped. The protocol is symmetric under that mirror (fingers close along x from both sides)."""
     seed: int = 0
