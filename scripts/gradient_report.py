@@ -59,6 +59,7 @@ def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: f
     """Slope of the simulated score along each unit direction: (f(u + t v) - f(u - t v)) / 2 t on every
     object x ``trials`` (all designs on the same trials), with a 95% interval from the paired trials."""
     from wgripper.sim.executor import BatchRequest, make_executor
+    from wgripper.stats import normal_ci
 
     names = list(directions)
     designs = []
@@ -69,10 +70,8 @@ def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: f
         res = ex.evaluate(BatchRequest(np.stack(designs), tuple(range(len(objects))), trials, d, seed))
     out = {}
     for i, n in enumerate(names):
-        diff = (res.score[2 * i] - res.score[2 * i + 1]).ravel() / (2 * step)
-        half = 1.96 * diff.std(ddof=1) / np.sqrt(diff.size)
-        out[n] = {"slope": float(diff.mean()), "ci": [float(diff.mean() - half), float(diff.mean() + half)],
-                  "trials": int(2 * diff.size)}
+        slope, lo, hi = normal_ci((res.score[2 * i] - res.score[2 * i + 1]) / (2 * step))
+        out[n] = {"slope": slope, "ci": [lo, hi], "trials": int(2 * res.score[2 * i].size)}
     return out
 
 
@@ -81,8 +80,7 @@ def main(argv=None) -> int:
 
     from wgripper.config import get_preset
     from wgripper.learn.train import load_model
-    from wgripper.refine.diffsim import DiffSimObjective, ShortHorizonSim
-    from wgripper.refine.objectives import GenObjective, object_clouds
+    from wgripper.refine.objectives import run_diffsim_objective, run_gen_objective
     from wgripper.refine.refine import RunInfo
     from wgripper.sim.executor import make_executor
     from wgripper.util import quiet_warp, write_json
@@ -117,15 +115,12 @@ def main(argv=None) -> int:
             fd_b = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 2002, args.h)
         fd_s = time.perf_counter() - t0
         fd = (fd_a + fd_b) / 2
-        gen_obj = GenObjective(model, object_clouds(train.objects, 2, info.difficulty, info.preset, info.seed + 31),
-                               info.difficulty, info.space)
+        gen_obj = run_gen_objective(info, [model])
         gen_obj.value_and_grad(u)  # warm-up (kernel load)
         t0 = time.perf_counter()
         _, g_gen, _ = gen_obj.value_and_grad(u)
         gen_s = time.perf_counter() - t0
-        sims = ShortHorizonSim([train.objects[i] for i in objs[:8]], 2, info.difficulty, info.preset,
-                               seed=info.seed + 37, window=args.window, horizon=args.horizon)
-        ds_obj = DiffSimObjective(sims, info.space)
+        ds_obj = run_diffsim_objective(info, [train.objects[i] for i in objs[:8]], args.window, args.horizon)
         ds_obj.value_and_grad(u)
         t0 = time.perf_counter()
         _, g_ds, _ = ds_obj.value_and_grad(u)
@@ -141,7 +136,7 @@ def main(argv=None) -> int:
             "run": run, "dataset": info.dataset, "directional_slopes": slopes, "fd_trials_per_estimate": 2 * u.size * len(objs) * args.fd_trials,
             "fd_wall_s": fd_s, "fd_noise_floor_cosine": cosine(fd_a, fd_b),
             "cos_gen_fd": cosine(g_gen, fd), "cos_diffsim_fd": cosine(g_ds, fd), "cos_gen_diffsim": cosine(g_gen, g_ds),
-            "gen_s_per_gradient": gen_s, "diffsim_s_per_gradient": ds_s, "diffsim_worlds": sims.world_count,
+            "gen_s_per_gradient": gen_s, "diffsim_s_per_gradient": ds_s, "diffsim_worlds": ds_obj.model.world_count,
             "fd_norm": float(np.linalg.norm(fd)), "gen_norm": float(np.linalg.norm(g_gen)),
             "diffsim_norm": float(np.linalg.norm(g_ds)),
         })
@@ -159,10 +154,10 @@ def main(argv=None) -> int:
     horizons = []
     for window in ("lift", "shake"):
         for H in [int(x) for x in args.horizons.split(",")]:
-            sims = ShortHorizonSim(train.objects[:4], 2, info.difficulty, info.preset, seed=info.seed + 37,
-                                   window=window, horizon=H)
+            objective = run_diffsim_objective(info, train.objects[:4], window, H)
+            sims = objective.model
             t0 = time.perf_counter()
-            value, g, _ = DiffSimObjective(sims, space).value_and_grad(u)
+            value, g, _ = objective.value_and_grad(u)
             wall = time.perf_counter() - t0
             fds = {}
             for h in (1e-3, 1e-2):

@@ -22,7 +22,6 @@ import json
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -53,7 +52,7 @@ def main(argv=None) -> int:
     from wgripper.learn.cli import parse_physics
     from wgripper.learn.real import adapt, read_real_log, write_real_log
     from wgripper.learn.train import Batches, evaluate, load_model
-    from wgripper.refine.cli import make_objective
+    from wgripper.refine.objectives import run_gen_objective
     from wgripper.refine.refine import RefineConfig, RunInfo, refine
     from wgripper.util import quiet_warp, write_json
 
@@ -116,10 +115,10 @@ def main(argv=None) -> int:
     # 4. Refine through the adapted and the unadapted model, checks and judgement in reality.
     results = {}
     for name, model in (("adapted", adapted), ("unadapted", args.model)):
-        ns = SimpleNamespace(gradient="gen", model=str(model), samples=2, penalty=0.0)
         cfg = RefineConfig(steps=args.steps, budget=args.check_budget, eval_trials=args.eval_trials, physics=physics,
                            workers=args.workers)
-        results[name] = refine(info, make_objective(ns, info), cfg, out / f"refine-{name}", progress=False)
+        objective = run_gen_objective(info, [load_model(model)[0]])
+        results[name] = refine(info, objective, cfg, out / f"refine-{name}", progress=False)
     r_ad, r_un = results["adapted"], results["unadapted"]
     report = {
         "command": " ".join(["python", "scripts/reality_gap.py"] + (argv if argv is not None else sys.argv[1:])),

@@ -16,11 +16,11 @@ import json
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
-from types import SimpleNamespace
 
 
 def main(argv=None) -> int:
-    from wgripper.refine.cli import make_objective
+    from wgripper.learn.train import load_model
+    from wgripper.refine.objectives import run_diffsim_objective, run_gen_objective
     from wgripper.refine.refine import RefineConfig, RunInfo, refine
     from wgripper.util import quiet_warp, write_json
 
@@ -40,10 +40,12 @@ def main(argv=None) -> int:
     for run in args.runs:
         info = RunInfo.from_run(run)
         for gradient in args.gradients.split(","):
-            ns = SimpleNamespace(gradient=gradient, model=args.model, samples=2, penalty=0.0, window="lift",
-                                 horizon=400, diff_objects=8)
+            if gradient == "gen":
+                objective = run_gen_objective(info, [load_model(args.model)[0]])
+            else:
+                objective = run_diffsim_objective(info, info.objects()[0].objects[:8], "lift", 400)
             cfg = RefineConfig(steps=args.steps, budget=args.budget, eval_trials=args.eval_trials, workers=args.workers)
-            rep = refine(info, make_objective(ns, info), cfg, out / f"{info.dataset}-{gradient}", progress=False)
+            rep = refine(info, objective, cfg, out / f"{info.dataset}-{gradient}", progress=False)
             h = rep["held_out"]
             summary = json.loads((Path(run) / "summary.json").read_text())
             rows.append({"run": run, "dataset": info.dataset, "gradient": gradient, "start": h["start"],

@@ -18,8 +18,8 @@ def wilson(successes: float, n: int, z: float = Z95) -> tuple[float, float]:
     return (float(centre - half), float(centre + half))
 
 
-def mean_ci(x: np.ndarray, z: float = Z95) -> tuple[float, float, float]:
-    """(mean, low, high): normal-approximation 95% interval of the mean of per-trial values."""
+def normal_ci(x: np.ndarray, z: float = Z95) -> tuple[float, float, float]:
+    """(mean, mean - z se, mean + z se) of the values x, unclipped (for differences and slopes)."""
     x = np.asarray(x, dtype=np.float64).ravel()
     if x.size == 0:
         return (float("nan"),) * 3
@@ -27,7 +27,15 @@ def mean_ci(x: np.ndarray, z: float = Z95) -> tuple[float, float, float]:
     if x.size == 1:
         return (m, m, m)
     half = z * float(x.std(ddof=1)) / np.sqrt(x.size)
-    return (m, max(0.0, m - half), min(1.0, m + half))
+    return (m, m - half, m + half)
+
+
+def mean_ci(x: np.ndarray, z: float = Z95) -> tuple[float, float, float]:
+    """(mean, low, high): normal-approximation 95% interval of the mean of per-trial values in [0, 1]."""
+    m, lo, hi = normal_ci(x, z)
+    if np.isnan(m):
+        return (m, lo, hi)
+    return (m, max(0.0, lo), min(1.0, hi))
 
 
 def success_table(score: np.ndarray, grasp: np.ndarray, shake: np.ndarray) -> dict:

@@ -138,6 +138,7 @@ def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int
         raise ValueError(f"{log}: no rows left to adapt on after holding out {n_hold}")
     splits = {"adapt": fit, **({"holdout": hold} if len(hold) else {})}
     before = evaluate(model, batches, splits)
+    nodes_before = model.node_pos.detach().clone()
     node_losses = adapt_nodes(model, batches, fit, steps=steps, lr=lr, seed=seed)
     decoder_losses = []
     if decoder_steps > 0:
@@ -148,7 +149,7 @@ def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int
     save_model(model, cfg, out)
     report = {"model": str(model_dir), "log": str(log), "rows": int(len(order)), "adapt_rows": int(len(fit)),
               "holdout_rows": int(len(hold)), "steps": steps, "decoder_steps": decoder_steps,
-              "node_shift_m": float(torch.linalg.norm(model.node_pos.detach() - load_model(model_dir)[0].node_pos.detach(), dim=1).mean()),
+              "node_shift_m": float(torch.linalg.norm(model.node_pos.detach() - nodes_before, dim=1).mean()),
               "before": before, "after": after, "node_loss": node_losses[-1] if node_losses else None,
               "decoder_loss": decoder_losses[-1] if decoder_losses else None}
     write_json(out / "adapt.json", report)

@@ -245,6 +245,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
 
 
 def _save_state(path: Path, state: dict) -> None:
+    """torch.save, written atomically (a killed run never leaves half a file)."""
     import io
 
     buf = io.BytesIO()
@@ -253,11 +254,7 @@ def _save_state(path: Path, state: dict) -> None:
 
 
 def save_model(model, cfg: TrainConfig, out: Path) -> None:
-    import io
-
-    buf = io.BytesIO()
-    torch.save(model.state_dict(), buf)
-    atomic_write_bytes(out / "model.pt", buf.getvalue())
+    _save_state(out / "model.pt", model.state_dict())
     write_json(out / "model.json", asdict(cfg))
 
 

@@ -34,22 +34,17 @@ def add_refine_parser(sub) -> None:
 
 def make_objective(args, info):
     """The objective named by ``args.gradient`` for a run (GEN over training-object poses, or diff-sim)."""
-    train, _ = info.objects()
+    from .objectives import run_diffsim_objective, run_gen_objective
+
     if args.gradient == "gen":
         from ..learn.train import load_model
-        from .objectives import GenObjective, object_clouds
 
         if not args.model:
             raise ValueError("--gradient gen needs --model (a folder from 'wgripper gen train' or 'gen adapt')")
         models = [load_model(m.strip())[0] for m in str(args.model).split(",") if m.strip()]
-        clouds = object_clouds(train.objects, args.samples, info.difficulty, info.preset, info.seed + 31)
-        return GenObjective(models, clouds, info.difficulty, info.space, penalty=args.penalty)
-    from .diffsim import DiffSimObjective, ShortHorizonSim
-
-    objs = train.objects[: max(1, args.diff_objects)]
-    model = ShortHorizonSim(objs, 2, info.difficulty, info.preset, seed=info.seed + 37, window=args.window,
-                            horizon=args.horizon)
-    return DiffSimObjective(model, info.space)
+        return run_gen_objective(info, models, args.samples, args.penalty)
+    train, _ = info.objects()
+    return run_diffsim_objective(info, train.objects[: max(1, args.diff_objects)], args.window, args.horizon)
 
 
 def cmd_refine(args) -> int:

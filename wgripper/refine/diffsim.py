@@ -18,6 +18,8 @@ copies, so the same optimiser can use this gradient or the GEN's.
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import torch
 import warp as wp
@@ -88,10 +90,8 @@ class ShortHorizonSim:
         dev = sim.device
         sim.load(np.zeros(W, dtype=np.int64), self.o_idx, self.t_idx, self.objects,
                  control.numpy() if prefix is None else prefix, self.scenario, trial)
-        for i in range(self.start_step):
-            sim._step(i % 2, trial)
-        a = self.start_step % 2
-        cap = sim._point_capacity
+        a = sim.advance(self.start_step)
+        cap = sim.point_capacity
         H = self.horizon
         rg = with_grad
         state0 = sim.states[a]
@@ -113,7 +113,7 @@ class ShortHorizonSim:
         loss = wp.zeros(1, dtype=float, device=dev, requires_grad=rg)
         table = wp.zeros(sim.field_table.shape, dtype=wp.vec3, device=dev, requires_grad=rg)
         tape = wp.Tape() if rg else None
-        with tape if rg else _null():
+        with tape if rg else contextlib.nullcontext():
             ff.launch_tabulate(control, table)
             for k in range(H):
                 sk = states[k]
@@ -140,14 +140,6 @@ class ShortHorizonSim:
         self._keep = (states, stick, slide, slide_vel, hand, hand_vel, finger_force, table)  # alive for backward
         self.held = int(held.sum())
         return float(loss.numpy()[0]), tape, loss
-
-
-class _null:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 class SlipSurrogate(torch.autograd.Function):

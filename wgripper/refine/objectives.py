@@ -58,3 +58,19 @@ class GenObjective:
             value = value - self.penalty * scores.std()
         value.backward()
         return float(value.detach()), x.grad.numpy().astype(np.float64), 0
+
+
+def run_gen_objective(info, models, samples: int = 2, penalty: float = 0.0) -> GenObjective:
+    """The GEN objective of a design run: ``samples`` poses of every training object at d = D."""
+    train, _ = info.objects()
+    clouds = object_clouds(train.objects, samples, info.difficulty, info.preset, info.seed + 31)
+    return GenObjective(models, clouds, info.difficulty, info.space, penalty=penalty)
+
+
+def run_diffsim_objective(info, objects, window: str = "lift", horizon: int = 400):
+    """The diff-sim objective of a design run on ``objects`` (2 trials each, the run's physics and D)."""
+    from .diffsim import DiffSimObjective, ShortHorizonSim
+
+    model = ShortHorizonSim(objects, 2, info.difficulty, info.preset, seed=info.seed + 37, window=window,
+                            horizon=horizon)
+    return DiffSimObjective(model, info.space)

@@ -40,7 +40,7 @@ from ..config import get_preset
 from ..gripper.design import DesignSpace
 from ..gripper.io import load_design, save_design
 from ..sim.executor import BatchRequest, make_executor
-from ..stats import success_table
+from ..stats import normal_ci, success_table
 from ..util import write_json
 
 log = logging.getLogger(__name__)
@@ -103,17 +103,13 @@ class RefineConfig:
 
 @dataclass
 class RunInfo:
-    """What refinement needs from a design run: its start design, objects, physics and target d."""
+    """What refinement needs from a design run: its config (objects, physics, target d) and start design."""
 
     run: Path
+    config: object
+    """The run's ``DesignRunConfig``."""
     start: np.ndarray
     space: DesignSpace
-    dataset: str
-    dataset_count: int
-    preset: str
-    difficulty: float
-    seed: int
-    eval_seed: int
 
     @classmethod
     def from_run(cls, run: str | Path) -> RunInfo:
@@ -122,18 +118,34 @@ class RunInfo:
         run = Path(run)
         if not (run / CONFIG).is_file():
             raise FileNotFoundError(f"{run}: not a design run (no {CONFIG}); make one with 'wgripper design'")
-        cfg = DesignRunConfig.from_toml(run / CONFIG)
         start, space = load_design(run)
-        # A fresh held-out seed: not the run's own final-evaluation trials.
-        return cls(run, start, space, cfg.dataset, cfg.dataset_count, cfg.preset, cfg.curriculum.target,
-                   cfg.seed, cfg.seed + cfg.evaluation.seed_offset + 1)
+        return cls(run, DesignRunConfig.from_toml(run / CONFIG), start, space)
+
+    @property
+    def dataset(self) -> str:
+        return self.config.dataset
+
+    @property
+    def preset(self) -> str:
+        return self.config.preset
+
+    @property
+    def difficulty(self) -> float:
+        return self.config.curriculum.target
+
+    @property
+    def seed(self) -> int:
+        return self.config.seed
+
+    @property
+    def eval_seed(self) -> int:
+        """A fresh held-out seed: not the run's own final-evaluation trials."""
+        return self.config.seed + self.config.evaluation.seed_offset + 1
 
     def objects(self):
-        from ..objects.datasets import load_dataset
+        from ..search.design_run import run_objects
 
-        objs = load_dataset(self.dataset, seed=0, count=self.dataset_count or None)
-        train, test = objs.subset("train"), objs.subset("test")
-        return train, (test if len(test) else train)
+        return run_objects(self.config)
 
 
 class Adam:
@@ -212,9 +224,7 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
                 row["sim_trials"] = spent
                 # Paired with the start on the same trials; a design is taken only if it beats the start
                 # by more than one standard error of the paired difference, and beats the best so far.
-                diff = scores - start_scores
-                se = float(diff.std(ddof=1) / np.sqrt(diff.size)) if diff.size > 1 else 0.0
-                margin = float(diff.mean()) - cfg.check_margin * se
+                margin = normal_ci(scores - start_scores, z=cfg.check_margin)[1]
                 row["check_margin"] = margin
                 if margin > 0.0 and margin > best_margin:
                     best_u, best_check, best_margin, since_best = u.copy(), row["check"], margin, 0
@@ -235,9 +245,7 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
         res = ex.evaluate(BatchRequest(np.stack([info.start, best_u, u]), tuple(range(len(test))), cfg.eval_trials,
                                        info.difficulty, info.eval_seed))
     # Paired: both designs met the very same trials, so the per-trial difference has a tighter interval.
-    d = (res.score[1] - res.score[0]).ravel()
-    half = 1.96 * float(d.std(ddof=1)) / np.sqrt(d.size) if d.size > 1 else 0.0
-    diff = (float(d.mean()), float(d.mean()) - half, float(d.mean()) + half)
+    diff = normal_ci(res.score[1] - res.score[0])
     report = {
         "run": str(info.run), "dataset": info.dataset, "objective": objective.name, "config": asdict(cfg),
         "difficulty": info.difficulty, "stopped": stop, "steps": len(history),

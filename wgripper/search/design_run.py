@@ -165,7 +165,8 @@ class RunState:
     history: list = field(default_factory=list)
 
 
-def _objects(cfg: DesignRunConfig):
+def run_objects(cfg: DesignRunConfig):
+    """(train, test) objects of a run's dataset; test falls back to train when the dataset has none."""
     objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None)
     train, test = objs.subset("train"), objs.subset("test")
     if len(train) == 0:
@@ -207,7 +208,7 @@ def run_design(
     """
     out = Path(out)
     space = DesignSpace(mirrored=cfg.search.mirrored)
-    train, test = _objects(cfg)  # validates the dataset before any simulation
+    train, test = run_objects(cfg)  # validates the dataset before any simulation
     preset = get_preset(cfg.preset)
     ckpt = out / CHECKPOINT
     if resume:

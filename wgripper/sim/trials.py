@@ -216,6 +216,18 @@ class TrialSimulator:
             device=self.device,
         )
 
+    def advance(self, steps: int) -> int:
+        """Take ``steps`` steps of the loaded batch from its start, without graph capture; returns the index
+        (0 or 1) of the state that holds the result."""
+        for i in range(steps):
+            self._step(i % 2, self.trial)
+        return steps % 2
+
+    @property
+    def point_capacity(self) -> int:
+        """Surface points per world the contact buffers hold (the largest object of the loaded batch)."""
+        return self._point_capacity
+
     def run(self, capture: bool = True, progress=None) -> float:
         """Simulate the loaded batch to the end of the trial; returns wall seconds."""
         steps = int(round(TRIAL_DURATION / self.sim.dt))
@@ -235,8 +247,7 @@ class TrialSimulator:
                 if progress is not None and i % 50 == 0:
                     progress(2 * (i + 2), steps)
         else:
-            for i in range(steps):
-                self._step(i % 2, trial)
+            self.advance(steps)
         wp.synchronize_device(self.device)
         return time.perf_counter() - t0
 
