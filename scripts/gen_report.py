@@ -27,6 +27,8 @@ def main(argv=None) -> int:
     p.add_argument("--epochs", type=int, default=12)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-mirror", dest="mirror", action="store_false", help="no x-mirror augmentation (both models)")
+    p.add_argument("--no-point-pool", dest="point_pool", action="store_false",
+                   help="GEN without the pooled point encodings in its read-out")
     args = p.parse_args(argv)
     quiet_warp()
     out = Path(args.out)
@@ -34,7 +36,8 @@ def main(argv=None) -> int:
     times = {}
     for model in ("gen", "deepsets"):
         t0 = time.time()
-        rep = train(TrainConfig(model=model, epochs=args.epochs, seed=args.seed, mirror=args.mirror), args.data,
+        rep = train(TrainConfig(model=model, epochs=args.epochs, seed=args.seed, mirror=args.mirror,
+                                point_pool=args.point_pool), args.data,
                     out / model)
         rows[model] = rep["metrics"]
         times[model] = {"wall_s": time.time() - t0, "train_rows": rep["train_rows"]}

@@ -144,26 +144,14 @@ def main(argv=None) -> int:
 
 def plot(path: Path, report: dict) -> None:
     """Bars of held-out success in the reality, with 95% intervals."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from wgripper.plots import score_bars
 
     s = report["success_in_reality"]
     keys = [("sim_only_design", "simulation-only\ndesign"), ("refined_unadapted_gen", "refined through\nunadapted GEN"),
             ("refined_adapted_gen", "refined through\nadapted GEN")]
-    vals = [s[k]["score"] for k, _ in keys]
-    err = [[s[k]["score"] - s[k]["score_ci"][0] for k, _ in keys], [s[k]["score_ci"][1] - s[k]["score"] for k, _ in keys]]
-    fig, ax = plt.subplots(figsize=(4.8, 3.2), dpi=120)
-    ax.bar(range(3), vals, yerr=err, capsize=4, color=["#888888", "#6a9fd4", "#2b6cb0"])
-    ax.set_xticks(range(3), [label for _, label in keys], fontsize=8)
-    ax.set_ylabel("held-out score in the reality")
-    ax.set_ylim(0, 1)
-    ax.set_title(f"reality {report['reality']}, {report['real_trials_adaptation']} adaptation trials", fontsize=8)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    score_bars(path, [label for _, label in keys], [("", [s[k] for k, _ in keys])],
+               ylabel="held-out score in the reality", ylim=(0.0, 1.0),
+               title=f"reality {report['reality']}, {report['real_trials_adaptation']} adaptation trials")
 
 
 if __name__ == "__main__":

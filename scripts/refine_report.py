@@ -74,35 +74,17 @@ def main(argv=None) -> int:
 
 
 def _plot(path: Path, rows: list[dict]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
+    from wgripper.plots import score_bars
 
     datasets = list(dict.fromkeys(r["dataset"] for r in rows))
     grads = list(dict.fromkeys(r["gradient"] for r in rows))
-    bars = [("CMA-ES start", None)] + [(f"refined ({g})", g) for g in grads]
-    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(datasets), 3.4), dpi=120)
-    width = 0.8 / len(bars)
-    for b, (label, g) in enumerate(bars):
-        vals, lo, hi = [], [], []
-        for ds in datasets:
-            r = next(r for r in rows if r["dataset"] == ds and (g is None or r["gradient"] == g))
-            t = r["start"] if g is None else r["refined"]
-            vals.append(t["score"])
-            lo.append(t["score"] - t["score_ci"][0])
-            hi.append(t["score_ci"][1] - t["score"])
-        x = np.arange(len(datasets)) + (b - (len(bars) - 1) / 2) * width
-        ax.bar(x, vals, width, yerr=[lo, hi], capsize=3, label=label)
-    ax.set_xticks(np.arange(len(datasets)), datasets)
-    ax.set_ylabel("held-out score (95% CI)")
-    ax.set_ylim(0.5, 1.02)
-    ax.legend(fontsize=7, loc="lower right")
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+
+    def table(ds, g):
+        r = next(r for r in rows if r["dataset"] == ds and (g is None or r["gradient"] == g))
+        return r["start"] if g is None else r["refined"]
+
+    series = [("CMA-ES start", None)] + [(f"refined ({g})", g) for g in grads]
+    score_bars(path, datasets, [(label, [table(ds, g) for ds in datasets]) for label, g in series], ylim=(0.5, 1.02))
 
 
 if __name__ == "__main__":

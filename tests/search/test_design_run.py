@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from wgripper.search.design_run import BUDGETS, DesignRunConfig, run_design
+from wgripper.search.design_run import BUDGETS, DesignRunConfig, reevaluate, run_design
 
 CFG = DesignRunConfig(dataset="boxes", dataset_count=5, seed=3, workers=1, search=BUDGETS["tiny"])
 
@@ -30,6 +30,19 @@ def test_resumed_run_continues_exactly(tmp_path):
     a = json.loads((straight / "best_design.json").read_text())["design"]
     b = json.loads((broken / "best_design.json").read_text())["design"]
     np.testing.assert_array_equal(a, b)
+
+    # The paired gain is the per-trial difference of the two designs on the same trials.
+    g = summary["gain"]
+    assert g["score_ci"][0] <= g["score"] <= g["score_ci"][1]
+    assert g["score"] == pytest.approx(summary["cl"]["score"] - summary["neutral"]["score"])
+    # Re-evaluation with more trials: new trials, written beside the run, summary untouched.
+    again = reevaluate(straight, 3)
+    assert again["trials_per_object"] == 3 and again["cl"]["trials"] == 3 * summary["test_objects"]
+    assert again["seed"] != summary["seed"]
+    assert json.loads((straight / "heldout_t3.json").read_text()) == json.loads(json.dumps(again))
+    assert json.loads((straight / "summary.json").read_text())["trials_per_object"] == summary["trials_per_object"]
+    with pytest.raises(FileNotFoundError, match="not a finished design run"):
+        reevaluate(broken.parent / "nothing", 3)
 
 
 def test_refuses_to_overwrite_and_bad_resume(tmp_path):

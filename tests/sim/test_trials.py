@@ -67,6 +67,23 @@ def test_batches_larger_than_a_cpu_chunk_match_their_parts(bench):
     np.testing.assert_array_equal(whole.final_position[0, 2:], second.final_position[0])
 
 
+def test_given_scenario_replays_the_drawn_one_and_a_moved_object_moves(bench):
+    import copy
+
+    drawn = run_trials(NEUTRAL, bench.objects[:2], 2, preset="bench", seed=4)
+    replay = run_trials(NEUTRAL, bench.objects[:2], 2, preset="bench", seed=123, scenario=drawn.scenario)
+    np.testing.assert_array_equal(replay.final_position, drawn.final_position)
+    moved = copy.deepcopy(drawn.scenario)
+    moved.position[..., 1] += 0.004  # 4 mm along the pads: the object ends 4 mm further along y
+    shifted = run_trials(NEUTRAL, bench.objects[:2], 2, preset="bench", scenario=moved)
+    held = drawn.grasp[0] & shifted.grasp[0]
+    assert held.any()
+    dy = shifted.final_position[0, ..., 1] - drawn.final_position[0, ..., 1]
+    np.testing.assert_allclose(dy[held], 0.004, atol=1.5e-3)
+    with pytest.raises(ValueError, match="scenario has shape"):
+        run_trials(NEUTRAL, bench.objects[:1], 2, preset="bench", scenario=drawn.scenario)
+
+
 def test_bad_inputs_are_refused(bench):
     with pytest.raises(ValueError, match="length"):
         run_trials(np.zeros(3), bench.objects, 1)

@@ -32,6 +32,8 @@ def add_gen_parser(sub) -> None:
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--resume", action="store_true", help="continue from OUT/train_state.pt")
     t.add_argument("--no-mirror", dest="mirror", action="store_false", help="no x-mirror augmentation")
+    t.add_argument("--no-point-pool", dest="point_pool", action="store_false",
+                   help="GEN: read out the mesh only, without the pooled point encodings")
     t.set_defaults(func=cmd_train)
 
     e = gsub.add_parser("eval", help="metrics of a model on a dataset's splits, beside the base rate", formatter_class=fmt)
@@ -94,7 +96,8 @@ def cmd_dataset(args) -> int:
 def cmd_train(args) -> int:
     from .train import TrainConfig, train
 
-    cfg = TrainConfig(model=args.model, epochs=args.epochs, seed=args.seed, mirror=args.mirror)
+    cfg = TrainConfig(model=args.model, epochs=args.epochs, seed=args.seed, mirror=args.mirror,
+                      point_pool=args.point_pool)
     rep = train(cfg, args.data, args.out, resume=args.resume)
     _print_metrics(rep["metrics"])
     print(f"trained on {rep['train_rows']} trials in {rep['wall_s']:.0f} s; model in {args.out}")

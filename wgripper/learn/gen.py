@@ -61,10 +61,15 @@ class GEN(nn.Module):
     with its first layer factorised over nodes, mean aggregation, residual update and LayerNorm. Read:
     attention at query points around the pinch centre plus the mean and maximum over all nodes, the
     attended mass near the pinch, and d.
+
+    ``point_pool`` also hands the decoder the mean and maximum of the point encodings over all input
+    points, unmeshed: whole-body facts (how large, how heavy the object is) that attention onto a local
+    mesh spreads over many nodes.
     """
 
     def __init__(self, grid: tuple[int, int, int] = (6, 3, 5), hidden: int = 64, steps: int = 4,
-                 flags: int = 3, queries: int = 5, node_noise: float = 0.0, seed: int = 0) -> None:
+                 flags: int = 3, queries: int = 5, node_noise: float = 0.0, seed: int = 0,
+                 point_pool: bool = False) -> None:
         super().__init__()
         pos, edges = grid_nodes(grid)
         if node_noise > 0:
@@ -87,7 +92,8 @@ class GEN(nn.Module):
         self.steps = steps
         q = torch.tensor(list(itertools.product((-0.02, 0.02), (0.0,), (-0.02, 0.02))) + [(0.0, 0.0, 0.0)])[:queries]
         self.register_buffer("query_pos", q.float())
-        self.decoder = mlp([hidden * (q.shape[0] + 2) + 2, hidden, hidden, 2])
+        self.point_pool = point_pool
+        self.decoder = mlp([hidden * (q.shape[0] + 2 + 2 * point_pool) + 2, hidden, hidden, 2])
 
     def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
         """points [B, P, 3] (pinch frame, m), flags [B, P] int, difficulty [B] (m/s) -> logits [B, 2]."""
@@ -113,7 +119,7 @@ class GEN(nn.Module):
         read = torch.einsum("qn,bnh->bqh", rq, h).flatten(1)
         # The fraction of input mass near the pinch tells the decoder how much object is in reach.
         near = torch.einsum("qn,bn->b", rq, mass).unsqueeze(-1) / points.shape[1]
-        pooled = torch.cat([h.mean(1), h.amax(1)], -1)
+        pooled = torch.cat([h.mean(1), h.amax(1)] + ([enc.mean(1), enc.amax(1)] if self.point_pool else []), -1)
         return self.decoder(torch.cat([read, pooled, torch.log1p(near), difficulty.unsqueeze(-1)], -1))
 
 

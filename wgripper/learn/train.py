@@ -43,6 +43,8 @@ class TrainConfig:
     mirror: bool = True
     """Augment: each training batch mirrors a random half of its rows in x with the fingers' flags
     swapped. The protocol is symmetric under that mirror (fingers close along x from both sides)."""
+    point_pool: bool = True
+    """GEN: also read out the mean and max of the point encodings over all points (see GEN)."""
     seed: int = 0
     threads: int = 2
 
@@ -150,7 +152,7 @@ def base_rate_report(batches: Batches, splits: dict[str, np.ndarray]) -> dict:
 def build_model(cfg: TrainConfig):
     torch.manual_seed(cfg.seed)
     if cfg.model == "gen":
-        return MODELS["gen"](hidden=cfg.hidden, steps=cfg.steps, seed=cfg.seed)
+        return MODELS["gen"](hidden=cfg.hidden, steps=cfg.steps, seed=cfg.seed, point_pool=cfg.point_pool)
     if cfg.model == "deepsets":
         return MODELS["deepsets"](hidden=cfg.hidden)
     raise ValueError(f"model must be 'gen' or 'deepsets', got {cfg.model!r}")
@@ -263,7 +265,9 @@ def load_model(model_dir: str | Path):
     model_dir = Path(model_dir)
     if not (model_dir / "model.pt").is_file():
         raise FileNotFoundError(f"{model_dir}: no model.pt (train one with 'wgripper gen train')")
-    cfg = TrainConfig(**json.loads((model_dir / "model.json").read_text()))
+    raw = json.loads((model_dir / "model.json").read_text())
+    raw.setdefault("point_pool", False)  # models saved before the option existed
+    cfg = TrainConfig(**raw)
     model = build_model(cfg)
     model.load_state_dict(torch.load(model_dir / "model.pt", weights_only=True))
     return model, cfg

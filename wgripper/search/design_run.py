@@ -18,7 +18,8 @@ Run directory:
     best_design.json     the incumbent design vector
     fingers/             its left and right fingers as STL (mm), checks.json and fingers.png
     fitness.png, curriculum.png
-    summary.json         final held-out evaluation of neutral and designed fingers
+    summary.json         final held-out evaluation of neutral and designed fingers (and the paired gain)
+    heldout_tN.json      optional re-evaluation with N trials per object (``reevaluate``)
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import logging
 import pickle
 import time
 from dataclasses import dataclass, field
+from dataclasses import replace as dataclass_replace
 from pathlib import Path
 from typing import Callable
 
@@ -42,7 +44,7 @@ from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
 from ..objects.datasets import load_dataset
 from ..sim.executor import BatchRequest, make_executor
-from ..stats import success_table
+from ..stats import normal_ci, success_table
 from ..util import atomic_write_bytes, atomic_write_text, write_json
 from .curriculum import CurriculumConfig, CurriculumState, update
 
@@ -380,20 +382,66 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset) -
 
 def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace) -> dict:
     """Neutral vs designed fingers on held-out trials: test objects, new seeds, d = D."""
-    D = cfg.curriculum.target
-    seed = cfg.seed + cfg.evaluation.seed_offset
-    designs = np.stack([space.neutral, state.incumbent])
-    with make_executor(test.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
-        res = ex.evaluate(BatchRequest(designs, tuple(range(len(test))), cfg.evaluation.trials_per_object, D, seed))
-    method = "cl" if cfg.curriculum.enabled else "es"
-    return {
-        "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
-        "test_objects": len(test), "trials_per_object": cfg.evaluation.trials_per_object,
-        "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
-        method: success_table(res.score[1], res.grasp[1], res.shake[1]),
+    summary = heldout_comparison(cfg, state.incumbent, test, preset, space,
+                                 cfg.evaluation.trials_per_object, cfg.seed + cfg.evaluation.seed_offset)
+    summary.update({
         "generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
         "simulated_trials": int(sum(r["trials"] for r in state.history)),
+    })
+    return summary
+
+
+def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset, space: DesignSpace,
+                       trials_per_object: int, seed: int) -> dict:
+    """Neutral and design u on the same held-out trials (test objects, seed, d = D).
+
+    Besides each design's success table, ``gain`` is the paired difference design - neutral per trial
+    (mean and 95% interval): both see the same poses and shakes, so it is tighter than comparing the
+    two intervals.
+    """
+    D = cfg.curriculum.target
+    designs = np.stack([space.neutral, np.asarray(u, dtype=np.float64)])
+    with make_executor(test.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
+        res = ex.evaluate(BatchRequest(designs, tuple(range(len(test))), trials_per_object, D, seed))
+    method = "cl" if cfg.curriculum.enabled else "es"
+    gain, lo, hi = normal_ci(res.score[1] - res.score[0])
+    return {
+        "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
+        "test_objects": len(test), "trials_per_object": trials_per_object,
+        "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
+        method: success_table(res.score[1], res.grasp[1], res.shake[1]),
+        "gain": {"score": gain, "score_ci": [lo, hi]},
     }
+
+
+def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | None = None,
+               workers: int | None = None) -> dict:
+    """Held-out comparison of a finished run's best design with more trials per object.
+
+    The trials are new: the seed is the run seed + ``seed_offset`` (by default the run's evaluation
+    offset + the trial count, so it differs from the run's own evaluation). Written, and reused when
+    present, as ``OUT/heldout_tN.json``; the search and ``summary.json`` are untouched.
+    """
+    from ..gripper.io import load_design
+
+    out = Path(out)
+    if not isinstance(trials_per_object, int) or trials_per_object < 1:
+        raise ValueError(f"trials per object must be a positive integer, got {trials_per_object!r}")
+    for name in (CONFIG, SUMMARY, BEST_DESIGN):
+        if not (out / name).is_file():
+            raise FileNotFoundError(f"{out} is not a finished design run: no {name}")
+    path = out / f"heldout_t{trials_per_object}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    cfg = DesignRunConfig.from_toml(out / CONFIG)
+    if workers is not None:
+        cfg = dataclass_replace(cfg, workers=workers)
+    u, space = load_design(out)
+    _, test = run_objects(cfg)
+    offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
+    result = heldout_comparison(cfg, u, test, get_preset(cfg.preset), space, trials_per_object, cfg.seed + offset)
+    write_json(path, result)
+    return result
 
 
 def _plots(out: Path, history: list[dict]) -> None:

@@ -276,6 +276,7 @@ def run_trials(
     design_space: DesignSpace | None = None,
     device: str | None = None,
     capture: bool = True,
+    scenario: Scenario | None = None,
 ) -> TrialResult:
     """Run ``designs x objects x trials`` grasp trials as one batch of worlds.
 
@@ -287,6 +288,8 @@ def run_trials(
         preset: a preset name or a ``Preset`` (physics and numerics).
         seed: seed of the trial randomness (poses, yaw, offsets, masses).
         device: Warp device, e.g. "cpu" or "cuda:0".
+        scenario: the initial conditions to use instead of drawing them from ``seed`` (arrays of shape
+            [len(objects), trials, ...], e.g. a drawn scenario with perturbed poses).
     """
     space = design_space or DesignSpace()
     designs = space.validate(np.atleast_2d(designs), "designs")
@@ -298,7 +301,10 @@ def run_trials(
         raise ValueError(f"difficulty must be in [0, 10] m/s, got {difficulty!r}")
     p = get_preset(preset) if isinstance(preset, str) else preset
     layout = WorldLayout(len(designs), len(objects), int(trials))
-    scenario = make_scenario(objects, layout.trial_count, p.trial, difficulty, seed)
+    if scenario is None:
+        scenario = make_scenario(objects, layout.trial_count, p.trial, difficulty, seed)
+    elif scenario.position.shape != (len(objects), layout.trial_count, 3):
+        raise ValueError(f"scenario has shape {scenario.position.shape[:2]}, expected ({len(objects)}, {trials})")
     control = space.to_control(designs)
     d_idx, o_idx, t_idx = layout.decode()
     dev = wp.get_device(device)

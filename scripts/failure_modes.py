@@ -1,0 +1,57 @@
+"""Why trials fail: not grasped, dropped in the shake, or held but swung off the pinch; prints JSON.
+
+    python scripts/failure_modes.py --dataset chairs --design neutral --trials 8
+
+Runs the design on the dataset's test objects at d = D and sorts every trial into: success (grasp and
+shake), not grasped (grasp fails), dropped (grasped, then below 5 cm above rest at the end), and held
+off-centre (still up at the end, but its centre of mass is more than 4 cm from the pinch centre: it
+turned or slid in the grip). Rotation is the angle between the initial and final orientation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def main(argv=None) -> int:
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from wgripper.gripper.io import load_design
+    from wgripper.objects.datasets import load_dataset
+    from wgripper.sim.trials import run_trials
+    from wgripper.util import quiet_warp, write_json
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--dataset", default="chairs")
+    p.add_argument("--design", default="neutral", help="'neutral', a design .json or a run directory")
+    p.add_argument("--trials", type=int, default=8)
+    p.add_argument("--difficulty", type=float, default=1.0)
+    p.add_argument("--seed", type=int, default=99)
+    p.add_argument("--out", default=None)
+    args = p.parse_args(argv)
+    quiet_warp()
+    u, space = load_design(args.design)
+    objects = load_dataset(args.dataset).subset("test").objects
+    res = run_trials(u, objects, args.trials, args.difficulty, "design", seed=args.seed, design_space=space)
+    grasp, shake = res.grasp[0], res.shake[0]
+    up = res.final_position[0, ..., 2] > res.scenario.position[..., 2] + 0.05
+    turn = np.degrees(np.array([[(Rotation.from_quat(res.final_quat[0, o, t])
+                                  * Rotation.from_quat(res.scenario.quat[o, t]).inv()).magnitude()
+                                 for t in range(args.trials)] for o in range(len(objects))]))
+    classes = {"success": grasp & shake, "not_grasped": ~grasp, "dropped": grasp & ~shake & ~up,
+               "held_off_centre": grasp & ~shake & up}
+    report = {"dataset": args.dataset, "design": args.design, "trials": int(grasp.size), "difficulty": args.difficulty,
+              "nonfinite": int(res.nonfinite.sum()),
+              "fractions": {k: float(v.mean()) for k, v in classes.items()},
+              "median_rotation_deg": {k: float(np.median(turn[v])) if v.any() else None for k, v in classes.items()}}
+    if args.out:
+        write_json(args.out, report)
+    print(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
