@@ -6,6 +6,11 @@ Runs the design on the dataset's test objects at d = D and sorts every trial int
 shake), not grasped (grasp fails), dropped (grasped, then below 5 cm above rest at the end), and held
 off-centre (still up at the end, but its centre of mass is more than 4 cm from the pinch centre: it
 turned or slid in the grip). Rotation is the angle between the initial and final orientation.
+
+It also sorts the trials by how far the placed object reaches past a finger's inner face (x = +-5 cm)
+at grasp height: a finger that comes down on the object instead of beside it. --placement extent runs
+the same trials with the object centred on its extent instead of its centre of mass (see
+``TrialConfig.placement``).
 """
 
 from __future__ import annotations
@@ -19,8 +24,11 @@ def main(argv=None) -> int:
     import numpy as np
     from scipy.spatial.transform import Rotation
 
+    from wgripper.config import get_preset
+    from wgripper.gripper.design import OPEN_GAP
     from wgripper.gripper.io import load_design
     from wgripper.objects.datasets import load_dataset
+    from wgripper.sim.scenario import TIP_BELOW_TOP, TIP_MIN_Z
     from wgripper.sim.trials import run_trials
     from wgripper.util import quiet_warp, write_json
 
@@ -30,12 +38,14 @@ def main(argv=None) -> int:
     p.add_argument("--trials", type=int, default=8)
     p.add_argument("--difficulty", type=float, default=1.0)
     p.add_argument("--seed", type=int, default=99)
+    p.add_argument("--placement", default="com", choices=["com", "extent"])
     p.add_argument("--out", default=None)
     args = p.parse_args(argv)
     quiet_warp()
     u, space = load_design(args.design)
     objects = load_dataset(args.dataset).subset("test").objects
-    res = run_trials(u, objects, args.trials, args.difficulty, "design", seed=args.seed, design_space=space)
+    preset = get_preset("design", placement=args.placement)
+    res = run_trials(u, objects, args.trials, args.difficulty, preset, seed=args.seed, design_space=space)
     grasp, shake = res.grasp[0], res.shake[0]
     up = res.final_position[0, ..., 2] > res.scenario.position[..., 2] + 0.05
     turn = np.degrees(np.array([[(Rotation.from_quat(res.final_quat[0, o, t])
@@ -43,10 +53,23 @@ def main(argv=None) -> int:
                                  for t in range(args.trials)] for o in range(len(objects))]))
     classes = {"success": grasp & shake, "not_grasped": ~grasp, "dropped": grasp & ~shake & ~up,
                "held_off_centre": grasp & ~shake & up}
-    report = {"dataset": args.dataset, "design": args.design, "trials": int(grasp.size), "difficulty": args.difficulty,
+    reach = np.zeros(grasp.shape)
+    for o, obj in enumerate(objects):
+        cloud = np.concatenate([obj.vertices, obj.points.astype(np.float64)])
+        for t in range(args.trials):
+            pts = cloud @ Rotation.from_quat(res.scenario.quat[o, t]).as_matrix().T + res.scenario.position[o, t]
+            x = pts[pts[:, 2] >= max(TIP_MIN_Z, pts[:, 2].max() - TIP_BELOW_TOP), 0]
+            reach[o, t] = max(x.max(), -x.min()) - OPEN_GAP / 2
+    bins = {"inside the gap": reach <= 0, "0-5 mm into a finger": (reach > 0) & (reach <= 0.005),
+            "5-10 mm": (reach > 0.005) & (reach <= 0.01), "over 10 mm": reach > 0.01}
+    report = {"dataset": args.dataset, "design": args.design, "placement": args.placement,
+              "trials": int(grasp.size), "difficulty": args.difficulty,
               "nonfinite": int(res.nonfinite.sum()),
               "fractions": {k: float(v.mean()) for k, v in classes.items()},
-              "median_rotation_deg": {k: float(np.median(turn[v])) if v.any() else None for k, v in classes.items()}}
+              "median_rotation_deg": {k: float(np.median(turn[v])) if v.any() else None for k, v in classes.items()},
+              "by_reach": {k: {"fraction": float(m.mean()), "score": float(res.score[0][m].mean()) if m.any() else None,
+                               "grasp": float(grasp[m].mean()) if m.any() else None} for k, m in bins.items()},
+              "score": float(res.score[0].mean())}
     if args.out:
         write_json(args.out, report)
     print(json.dumps(report, indent=1))

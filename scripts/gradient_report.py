@@ -78,7 +78,6 @@ def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: f
 def main(argv=None) -> int:
     import warp as wp
 
-    from wgripper.config import get_preset
     from wgripper.learn.train import load_model
     from wgripper.refine.objectives import run_diffsim_objective, run_gen_objective
     from wgripper.refine.refine import RunInfo
@@ -108,7 +107,7 @@ def main(argv=None) -> int:
         u = info.start
         rng = np.random.default_rng(0)
         objs = tuple(sorted(int(i) for i in rng.choice(len(train), min(args.fd_objects, len(train)), replace=False)))
-        preset = get_preset(info.preset)
+        preset = info.protocol()
         t0 = time.perf_counter()
         with make_executor(train.objects, preset, args.workers) as ex:
             fd_a = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 1001, args.h)

@@ -47,7 +47,6 @@ def simulate_log(info, objects, designs: np.ndarray, names: list[str], trials: i
 
 
 def main(argv=None) -> int:
-    from wgripper.config import get_preset
     from wgripper.gripper.io import save_design
     from wgripper.learn.cli import parse_physics
     from wgripper.learn.real import adapt, read_real_log, write_real_log
@@ -75,7 +74,7 @@ def main(argv=None) -> int:
     physics = parse_physics(args.reality)
     info = RunInfo.from_run(args.run)
     train, test = info.objects()
-    reality = get_preset(info.preset, **dict(physics))
+    reality = info.protocol(**dict(physics))
     rng = np.random.default_rng(args.seed)
     space = info.space
 

@@ -59,6 +59,11 @@ class TrialConfig:
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01
     """Half-range of the object's x/y offset from the hand axis [m]."""
+    placement: str = "com"
+    """What the offset is measured from. 'com' (PROTOCOL v1 as written): the centre of mass. An object
+    whose mass is off the middle of its extent (a chair on its side) then often reaches past a finger's
+    inner face, and the finger comes down on it. 'extent': the middle of the object's x and y extent at
+    grasp height, with the x offset narrowed so the placed extent stays inside the fit limit."""
     torsion_length: float = 0.005
     """Torsional friction length [m]: each contact resists spin about its normal up to mu * this * f_n."""
 
@@ -74,6 +79,8 @@ class TrialConfig:
             _check_range("difficulties[i]", d, 0.0, 10.0)
         _check_range("shake_amplitude", self.shake_amplitude, 1e-4, 1.0)
         _check_range("finger_mass", self.finger_mass, 1e-3, 10.0)
+        if self.placement not in ("com", "extent"):
+            raise ValueError(f"placement must be 'com' or 'extent', got {self.placement!r}")
 
 
 @dataclass(frozen=True)

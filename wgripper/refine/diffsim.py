@@ -24,7 +24,7 @@ import numpy as np
 import torch
 import warp as wp
 
-from ..config import get_preset
+from ..config import Preset, get_preset
 from ..gripper.design import FINGER_DROP, DesignSpace
 from ..sim.scenario import make_scenario
 from ..sim.trials import TrialSimulator
@@ -55,13 +55,13 @@ def slip_loss(
 class ShortHorizonSim:
     """Trials of one design on fixed (object, pose) scenarios, with a differentiable window."""
 
-    def __init__(self, objects, trials: int, difficulty: float, preset: str = "design", seed: int = 0,
+    def __init__(self, objects, trials: int, difficulty: float, preset: str | Preset = "design", seed: int = 0,
                  window: str = "shake", horizon: int = 100, device: str | None = None) -> None:
         if window not in WINDOWS:
             raise ValueError(f"window must be one of {sorted(WINDOWS)}, got {window!r}")
         if not isinstance(horizon, int) or horizon < 1:
             raise ValueError(f"horizon must be a positive integer of steps, got {horizon!r}")
-        self.preset = get_preset(preset)
+        self.preset = get_preset(preset) if isinstance(preset, str) else preset
         self.objects = list(objects)
         self.trials = trials
         self.scenario = make_scenario(self.objects, trials, self.preset.trial, difficulty, seed)

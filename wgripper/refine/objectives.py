@@ -5,15 +5,16 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..config import get_preset
+from ..config import Preset, get_preset
 from ..gripper.design import DesignSpace
 from ..learn.points import FLAG_OBJECT, finger_cloud, finger_flags, object_cloud, pad_samples
 from ..sim.scenario import make_scenario
 
 
-def object_clouds(objects, trials: int, difficulty: float, preset: str, seed: int, points: int = 128) -> np.ndarray:
+def object_clouds(objects, trials: int, difficulty: float, preset: str | Preset, seed: int,
+                  points: int = 128) -> np.ndarray:
     """Object clouds [len(objects) * trials, points, 3] in protocol poses (pinch frame), as in GEN datasets."""
-    trial_cfg = get_preset(preset).trial
+    trial_cfg = (get_preset(preset) if isinstance(preset, str) else preset).trial
     scenario = make_scenario(objects, trials, trial_cfg, difficulty, seed)
     return np.stack([object_cloud(obj, scenario, o, t, points, seed=o) for o, obj in enumerate(objects)
                      for t in range(trials)])
@@ -63,7 +64,7 @@ class GenObjective:
 def run_gen_objective(info, models, samples: int = 2, penalty: float = 0.0) -> GenObjective:
     """The GEN objective of a design run: ``samples`` poses of every training object at d = D."""
     train, _ = info.objects()
-    clouds = object_clouds(train.objects, samples, info.difficulty, info.preset, info.seed + 31)
+    clouds = object_clouds(train.objects, samples, info.difficulty, info.protocol(), info.seed + 31)
     return GenObjective(models, clouds, info.difficulty, info.space, penalty=penalty)
 
 
@@ -71,6 +72,6 @@ def run_diffsim_objective(info, objects, window: str = "lift", horizon: int = 40
     """The diff-sim objective of a design run on ``objects`` (2 trials each, the run's physics and D)."""
     from .diffsim import DiffSimObjective, ShortHorizonSim
 
-    model = ShortHorizonSim(objects, 2, info.difficulty, info.preset, seed=info.seed + 37, window=window,
+    model = ShortHorizonSim(objects, 2, info.difficulty, info.protocol(), seed=info.seed + 37, window=window,
                             horizon=horizon)
     return DiffSimObjective(model, info.space)

@@ -36,7 +36,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..config import get_preset
+from ..config import Preset, get_preset
 from ..gripper.design import DesignSpace
 from ..gripper.io import load_design, save_design
 from ..sim.executor import BatchRequest, make_executor
@@ -125,9 +125,9 @@ class RunInfo:
     def dataset(self) -> str:
         return self.config.dataset
 
-    @property
-    def preset(self) -> str:
-        return self.config.preset
+    def protocol(self, **physics) -> Preset:
+        """The run's preset and placement, with TrialConfig / SimConfig fields replaced by ``physics``."""
+        return get_preset(self.config.preset, placement=self.config.placement, **physics)
 
     @property
     def difficulty(self) -> float:
@@ -179,7 +179,7 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     train, test = info.objects()
-    preset = get_preset(info.preset, **dict(cfg.physics))
+    preset = info.protocol(**dict(cfg.physics))
     rng = np.random.default_rng(cfg.seed)
     check_objs = tuple(sorted(int(i) for i in rng.choice(len(train), min(cfg.check_objects, len(train)), replace=False)))
     check_seed = info.seed + 104729 + cfg.seed

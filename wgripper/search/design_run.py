@@ -118,6 +118,8 @@ class DesignRunConfig:
     """Seed of CMA-ES and of the trial randomness."""
     preset: str = "design"
     """Protocol preset."""
+    placement: str = "com"
+    """Where the object's offset is measured from: 'com' (PROTOCOL v1) or 'extent' (``TrialConfig.placement``)."""
     workers: int = 2
     """Workers for evaluation (one core each): processes, or Ray actors with executor = 'ray'."""
     executor: str = "auto"
@@ -131,6 +133,7 @@ class DesignRunConfig:
     def __post_init__(self) -> None:
         if self.preset not in ("design", "bench"):
             raise ValueError(f"preset must be 'design' or 'bench', got {self.preset!r}")
+        self.protocol()  # an unknown placement fails here
         if not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
         from ..sim.executor import EXECUTORS
@@ -139,6 +142,10 @@ class DesignRunConfig:
             raise ValueError(f"executor must be one of {EXECUTORS}, got {self.executor!r}")
         if not isinstance(self.dataset_count, int) or self.dataset_count < 0:
             raise ValueError(f"dataset_count must be >= 0, got {self.dataset_count!r}")
+
+    def protocol(self) -> Preset:
+        """The run's preset with its placement."""
+        return get_preset(self.preset, placement=self.placement)
 
     def to_toml(self) -> str:
         return to_toml(dataclass_to_dict(self))
@@ -211,7 +218,7 @@ def run_design(
     out = Path(out)
     space = DesignSpace(mirrored=cfg.search.mirrored)
     train, test = run_objects(cfg)  # validates the dataset before any simulation
-    preset = get_preset(cfg.preset)
+    preset = cfg.protocol()
     ckpt = out / CHECKPOINT
     if resume:
         if not ckpt.is_file():
@@ -439,7 +446,7 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
     u, space = load_design(out)
     _, test = run_objects(cfg)
     offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
-    result = heldout_comparison(cfg, u, test, get_preset(cfg.preset), space, trials_per_object, cfg.seed + offset)
+    result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object, cfg.seed + offset)
     write_json(path, result)
     return result
 

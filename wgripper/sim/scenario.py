@@ -81,14 +81,18 @@ def make_scenario(
                 yaw = rng.uniform(0.0, 2.0 * np.pi)
                 R = Rotation.from_euler("z", yaw).as_matrix() @ obj.poses[k]
                 cand = _pose_geometry(cloud, R)
-                if best is None or cand[2] < best[2]:
+                if best is None or cand[2] < best[3]:  # the narrowest so far
                     best = (R, *cand)
                 if cand[2] <= limit:
                     best = (R, *cand)
                     break
-            R, rest_z, top, w = best
+            R, rest_z, top, w, mid = best
             fits[o, t] = w <= limit
             offset = rng.uniform(-trial_cfg.pose_offset, trial_cfg.pose_offset, 2)
+            if trial_cfg.placement == "extent":
+                # Same draws as 'com'; the x offset is narrowed so the placed extent keeps within the limit.
+                offset[0] *= min(1.0, max(0.0, (limit - w) / 2) / trial_cfg.pose_offset) if trial_cfg.pose_offset else 0.0
+                offset -= mid
             pos[o, t] = (offset[0], offset[1], rest_z)
             quat[o, t] = Rotation.from_matrix(R).as_quat()  # scalar-last, as Warp
             if trial_cfg.mass_mode == "uniform":
@@ -110,8 +114,9 @@ def make_scenario(
     return Scenario(pos, quat, mass, diff, hover, grasp, width, fits)
 
 
-def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, float]:
-    """(centre-of-mass height at rest, top height, width along x in the finger band) for rotation R."""
+def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, float, np.ndarray]:
+    """(centre-of-mass height at rest, top height, width along x in the finger band, middle of the x and y
+    extent in the band relative to the centre of mass [2]) for rotation R."""
     p = cloud @ R.T
     rest_z = -p[:, 2].min()
     z = p[:, 2] + rest_z
@@ -120,5 +125,6 @@ def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, floa
     band = (z >= tip) & (z <= tip + FINGER_HEIGHT)
     if not band.any():
         band = z >= tip
-    x = p[band, 0]
-    return float(rest_z), float(top), float(x.max() - x.min())
+    xy = p[band, :2]
+    lo, hi = xy.min(0), xy.max(0)
+    return float(rest_z), float(top), float(hi[0] - lo[0]), (lo + hi) / 2
