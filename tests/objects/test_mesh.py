@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from wgripper.objects.datasets import BUILTIN, DATASET_SIZE, generate_mesh, load_dataset, load_folder
+from wgripper.objects.datasets import BUILTIN, DATASET_SIZE, MAX_COUNT, generate_mesh, load_dataset, load_folder
 from wgripper.objects.mesh import ObjectError, load_mesh, prepare, repair_mesh
 
 
@@ -67,6 +67,12 @@ def test_dataset_cache_round_trip_and_split(tmp_path, monkeypatch):
         assert o1.mass == o2.mass
     assert list(first.split) == ["train"] * 4 + ["test", "train"]
     assert DATASET_SIZE >= 100
+    # Extending the cached family keeps the objects already there.
+    longer = load_dataset("mugs", count=8)
+    assert [o.name for o in longer.objects[:6]] == [o.name for o in first.objects]
+    np.testing.assert_array_equal(longer.objects[5].points, first.objects[5].points)
+    with pytest.raises(ValueError, match="count must be in"):
+        load_dataset("mugs", count=MAX_COUNT + 1)
 
 
 def test_corrupt_cache_is_rebuilt(tmp_path, monkeypatch):

@@ -1,7 +1,8 @@
 """Built-in object datasets, generated deterministically from seeds, plus user folders of meshes.
 
 Every built-in family has ``DATASET_SIZE`` objects; object i belongs to the test split when
-``i % 5 == 4`` (a fixed 80/20 split). Prepared datasets are cached as ``.npz`` under the cache folder
+``i % 5 == 4`` (a fixed 80/20 split). A family can be extended up to ``MAX_COUNT`` objects with
+``count``: object i depends only on (family, i, seed), so the first 100 stay the same. Prepared datasets are cached as ``.npz`` under the cache folder
 (``$WGRIPPER_CACHE`` or ``~/.cache/wgripper``) keyed by generator version, protocol version, seed and
 point count, so a second run loads in a fraction of a second.
 """
@@ -27,6 +28,7 @@ log = logging.getLogger(__name__)
 
 GENERATOR_VERSION = 1
 DATASET_SIZE = 100
+MAX_COUNT = 1000
 BUILTIN = ("boxes", "xboxes", "bottles", "fruits", "mugs", "chairs", "adversarial")
 BENCH = "bench"
 _ASSETS = Path(__file__).resolve().parents[2] / "assets"
@@ -259,7 +261,8 @@ def load_dataset(
 ) -> ObjectSet:
     """A built-in dataset (``BUILTIN`` or 'bench') or a folder of meshes, prepared and cached.
 
-    count: use only the first ``count`` objects (for quick runs and tests); the split stays i % 5 == 4.
+    count: the first ``count`` objects (fewer for quick runs and tests, up to ``MAX_COUNT`` for more data);
+        the split stays i % 5 == 4.
     """
     if name == BENCH:
         return bench_objects(surface_points)
@@ -271,8 +274,8 @@ def load_dataset(
             f"unknown dataset {name!r}: expected one of {list(BUILTIN) + [BENCH]} or a folder of meshes"
         )
     n = DATASET_SIZE if count is None else int(count)
-    if not 1 <= n <= DATASET_SIZE:
-        raise ValueError(f"count must be in [1, {DATASET_SIZE}], got {count!r}")
+    if not 1 <= n <= MAX_COUNT:
+        raise ValueError(f"count must be in [1, {MAX_COUNT}], got {count!r}")
     key = f"{name}-g{GENERATOR_VERSION}-p{PROTOCOL_VERSION}-s{seed}-n{surface_points}-d{density:g}-m{mass_range[0]:g}_{mass_range[1]:g}"
     file = cache_dir() / "objects" / f"{key}.npz"
     objects: list[PreparedObject] = _read_cache(file) if file.is_file() else []

@@ -427,7 +427,8 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
 
     The trials are new: the seed is the run seed + ``seed_offset`` (by default the run's evaluation
     offset + the trial count, so it differs from the run's own evaluation). Written, and reused when
-    present, as ``OUT/heldout_tN.json``; the search and ``summary.json`` are untouched.
+    present, as ``OUT/heldout_tN.json`` (``heldout_tN_sOFFSET.json`` with a seed offset given); the
+    search and ``summary.json`` are untouched.
     """
     from ..gripper.io import load_design
 
@@ -437,7 +438,8 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
     for name in (CONFIG, SUMMARY, BEST_DESIGN):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out} is not a finished design run: no {name}")
-    path = out / f"heldout_t{trials_per_object}.json"
+    path = out / (f"heldout_t{trials_per_object}.json" if seed_offset is None
+                  else f"heldout_t{trials_per_object}_s{seed_offset}.json")
     if path.is_file():
         return json.loads(path.read_text())
     cfg = DesignRunConfig.from_toml(out / CONFIG)
