@@ -25,9 +25,10 @@ def test_grid_edges_and_attention_rows_sum_to_one():
     torch.testing.assert_close(w.sum(-1), torch.ones(5, 7))
 
 
-def test_gen_prediction_gradient_reaches_the_design_and_matches_fd():
+@pytest.mark.parametrize("point_pool", [True, False])
+def test_gen_prediction_gradient_reaches_the_design_and_matches_fd(point_pool):
     torch.manual_seed(0)
-    model = GEN(hidden=16, steps=2).double()
+    model = GEN(hidden=16, steps=2, point_pool=point_pool).double()
     space = DesignSpace()
     rng = np.random.default_rng(0)
     u0 = rng.uniform(0.2, 0.8, (1, space.size))

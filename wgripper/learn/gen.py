@@ -69,7 +69,7 @@ class GEN(nn.Module):
 
     def __init__(self, grid: tuple[int, int, int] = (6, 3, 5), hidden: int = 64, steps: int = 4,
                  flags: int = 3, queries: int = 5, node_noise: float = 0.0, seed: int = 0,
-                 point_pool: bool = False) -> None:
+                 point_pool: bool = True) -> None:
         super().__init__()
         pos, edges = grid_nodes(grid)
         if node_noise > 0:
