@@ -25,10 +25,9 @@ def main(argv=None) -> int:
     from scipy.spatial.transform import Rotation
 
     from wgripper.config import get_preset
-    from wgripper.gripper.design import OPEN_GAP
     from wgripper.gripper.io import load_design
     from wgripper.objects.datasets import load_dataset
-    from wgripper.sim.scenario import TIP_BELOW_TOP, TIP_MIN_Z
+    from wgripper.sim.scenario import reach_past_fingers
     from wgripper.sim.trials import run_trials
     from wgripper.util import quiet_warp, write_json
 
@@ -53,13 +52,7 @@ def main(argv=None) -> int:
                                  for t in range(args.trials)] for o in range(len(objects))]))
     classes = {"success": grasp & shake, "not_grasped": ~grasp, "dropped": grasp & ~shake & ~up,
                "held_off_centre": grasp & ~shake & up}
-    reach = np.zeros(grasp.shape)
-    for o, obj in enumerate(objects):
-        cloud = np.concatenate([obj.vertices, obj.points.astype(np.float64)])
-        for t in range(args.trials):
-            pts = cloud @ Rotation.from_quat(res.scenario.quat[o, t]).as_matrix().T + res.scenario.position[o, t]
-            x = pts[pts[:, 2] >= max(TIP_MIN_Z, pts[:, 2].max() - TIP_BELOW_TOP), 0]
-            reach[o, t] = max(x.max(), -x.min()) - OPEN_GAP / 2
+    reach = reach_past_fingers(objects, res.scenario)
     bins = {"inside the gap": reach <= 0, "0-5 mm into a finger": (reach > 0) & (reach <= 0.005),
             "5-10 mm": (reach > 0.005) & (reach <= 0.01), "over 10 mm": reach > 0.01}
     report = {"dataset": args.dataset, "design": args.design, "placement": args.placement,

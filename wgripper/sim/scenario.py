@@ -114,6 +114,19 @@ def make_scenario(
     return Scenario(pos, quat, mass, diff, hover, grasp, width, fits)
 
 
+def reach_past_fingers(objects: list[PreparedObject], scenario: Scenario) -> np.ndarray:
+    """How far each placed object reaches past a neutral finger's inner face (x = +-OPEN_GAP / 2) at
+    grasp height [m], shape [O, T]; positive where the descending finger would come down on it."""
+    out = np.zeros(scenario.position.shape[:2])
+    for o, obj in enumerate(objects):
+        cloud = np.concatenate([obj.vertices, obj.points.astype(np.float64)])
+        for t in range(out.shape[1]):
+            p = cloud @ Rotation.from_quat(scenario.quat[o, t]).as_matrix().T + scenario.position[o, t]
+            x = p[p[:, 2] >= max(TIP_MIN_Z, p[:, 2].max() - TIP_BELOW_TOP), 0]
+            out[o, t] = max(x.max(), -x.min()) - OPEN_GAP / 2
+    return out
+
+
 def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, float, np.ndarray]:
     """(centre-of-mass height at rest, top height, width along x in the finger band, middle of the x and y
     extent in the band relative to the centre of mass [2]) for rotation R."""
