@@ -103,5 +103,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         row = summary[name]
         print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
               f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
+    g = summary["gain"]
+    print(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] on the same trials")
     print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
     return 0
