@@ -17,6 +17,10 @@ def test_overrides_and_unknown_fields():
     assert p.trial.grip_force == 1.5 and p.sim.dt == 5e-4
     with pytest.raises(ValueError, match="unknown config field"):
         get_preset("bench", gripforce=2)
+    # A Preset passes through, and takes further overrides on top of its own.
+    assert get_preset(p) is p
+    q = get_preset(p, mu=0.3)
+    assert q.trial.mu == 0.3 and q.trial.grip_force == 1.5 and q.sim.dt == 5e-4
 
 
 @pytest.mark.parametrize("kw, msg", [({"mu": -1}, "mu"), ({"grip_force": float("nan")}, "grip_force"),

@@ -146,11 +146,15 @@ PRESETS: dict[str, Preset] = {
 }
 
 
-def get_preset(name: str, **overrides: Any) -> Preset:
-    """The preset called ``name``, with TrialConfig fields replaced by ``overrides`` (e.g. grip_force=1.5)."""
-    if name not in PRESETS:
+def get_preset(name: str | Preset, **overrides: Any) -> Preset:
+    """The preset called ``name`` (or a ``Preset`` itself), with TrialConfig / SimConfig fields replaced by
+    ``overrides`` (e.g. grip_force=1.5)."""
+    if isinstance(name, Preset):
+        preset = name
+    elif name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PRESETS)}")
-    preset = PRESETS[name]
+    else:
+        preset = PRESETS[name]
     if not overrides:
         return preset
     sim_names = {f.name for f in fields(SimConfig)}

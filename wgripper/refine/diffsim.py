@@ -61,7 +61,7 @@ class ShortHorizonSim:
             raise ValueError(f"window must be one of {sorted(WINDOWS)}, got {window!r}")
         if not isinstance(horizon, int) or horizon < 1:
             raise ValueError(f"horizon must be a positive integer of steps, got {horizon!r}")
-        self.preset = get_preset(preset) if isinstance(preset, str) else preset
+        self.preset = get_preset(preset)
         self.objects = list(objects)
         self.trials = trials
         self.scenario = make_scenario(self.objects, trials, self.preset.trial, difficulty, seed)

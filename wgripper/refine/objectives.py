@@ -14,7 +14,7 @@ from ..sim.scenario import make_scenario
 def object_clouds(objects, trials: int, difficulty: float, preset: str | Preset, seed: int,
                   points: int = 128) -> np.ndarray:
     """Object clouds [len(objects) * trials, points, 3] in protocol poses (pinch frame), as in GEN datasets."""
-    trial_cfg = (get_preset(preset) if isinstance(preset, str) else preset).trial
+    trial_cfg = get_preset(preset).trial
     scenario = make_scenario(objects, trials, trial_cfg, difficulty, seed)
     return np.stack([object_cloud(obj, scenario, o, t, points, seed=o) for o, obj in enumerate(objects)
                      for t in range(trials)])

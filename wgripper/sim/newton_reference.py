@@ -91,7 +91,7 @@ def run_reference_trials(
 
     from ..kernels import hand_schedule as hs
 
-    p = get_preset(preset) if isinstance(preset, str) else preset
+    p = get_preset(preset)
     trial, sim = p.trial, p.sim
     layout = WorldLayout(1, len(objects), int(trials))
     sc = make_scenario(objects, layout.trial_count, trial, difficulty, seed)

@@ -299,7 +299,7 @@ def run_trials(
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
     if not (np.isfinite(difficulty) and 0.0 <= difficulty <= 10.0):
         raise ValueError(f"difficulty must be in [0, 10] m/s, got {difficulty!r}")
-    p = get_preset(preset) if isinstance(preset, str) else preset
+    p = get_preset(preset)
     layout = WorldLayout(len(designs), len(objects), int(trials))
     if scenario is None:
         scenario = make_scenario(objects, layout.trial_count, p.trial, difficulty, seed)
