@@ -16,6 +16,12 @@ from typing import Any
 PROTOCOL_VERSION = 1
 
 
+def check_positive_int(name: str, value: Any) -> None:
+    """Refuse anything but a Python int >= 1, naming the field."""
+    if not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+
+
 def _check_range(name: str, value: float, lo: float, hi: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value)):
         raise ValueError(f"{name} must be a finite number, got {value!r}")

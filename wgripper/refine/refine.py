@@ -36,7 +36,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..config import Preset, get_preset
+from ..config import Preset, check_positive_int, get_preset
 from ..gripper.design import DesignSpace
 from ..gripper.io import load_design, save_design
 from ..sim.executor import BatchRequest, make_executor
@@ -89,9 +89,7 @@ class RefineConfig:
 
     def __post_init__(self) -> None:
         for name in ("steps", "check_every", "check_objects", "check_trials", "patience", "eval_trials", "workers"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ValueError(f"refine {name} must be a positive integer, got {v!r}")
+            check_positive_int(f"refine {name}", getattr(self, name))
         if not (0.0 < self.trust_radius <= 1.0):
             raise ValueError(f"refine trust_radius must be in (0, 1], got {self.trust_radius!r}")
         if not (self.lr > 0.0):

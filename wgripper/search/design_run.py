@@ -38,7 +38,7 @@ from typing import Callable
 import numpy as np
 
 from ..config import (
-    Preset, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml,
+    Preset, check_positive_int, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml,
 )
 from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
@@ -75,9 +75,7 @@ class SearchConfig:
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "objects_per_generation", "trials_per_object"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ValueError(f"search.{name} must be a positive integer, got {v!r}")
+            check_positive_int(f"search.{name}", getattr(self, name))
         if self.popsize < 4:
             raise ValueError(f"search.popsize must be >= 4 for CMA-ES, got {self.popsize}")
         if not 0 < self.sigma0 <= 0.5:
@@ -102,8 +100,7 @@ class EvalConfig:
     """Added to the run seed for the held-out trials (new poses, new seeds)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.trials_per_object, int) or self.trials_per_object < 1:
-            raise ValueError(f"eval.trials_per_object must be a positive integer, got {self.trials_per_object!r}")
+        check_positive_int("eval.trials_per_object", self.trials_per_object)
 
 
 @dataclass(frozen=True)
@@ -134,8 +131,7 @@ class DesignRunConfig:
         if self.preset not in ("design", "bench"):
             raise ValueError(f"preset must be 'design' or 'bench', got {self.preset!r}")
         self.protocol()  # an unknown placement fails here
-        if not isinstance(self.workers, int) or self.workers < 1:
-            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        check_positive_int("workers", self.workers)
         from ..sim.executor import EXECUTORS
 
         if self.executor not in EXECUTORS:
@@ -433,8 +429,7 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
     from ..gripper.io import load_design
 
     out = Path(out)
-    if not isinstance(trials_per_object, int) or trials_per_object < 1:
-        raise ValueError(f"trials per object must be a positive integer, got {trials_per_object!r}")
+    check_positive_int("trials per object", trials_per_object)
     for name in (CONFIG, SUMMARY, BEST_DESIGN):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out} is not a finished design run: no {name}")
