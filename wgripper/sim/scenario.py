@@ -72,7 +72,7 @@ def make_scenario(
     fits = np.zeros((O, T), dtype=bool)
     limit = OPEN_GAP - trial_cfg.fit_clearance
     for o, obj in enumerate(objects):
-        cloud = np.concatenate([obj.vertices, obj.points.astype(np.float64)])
+        cloud = _fit_cloud(obj)
         for t in range(T):
             rng = trial_rng(seed, obj.name, t)
             best = None
@@ -119,12 +119,24 @@ def reach_past_fingers(objects: list[PreparedObject], scenario: Scenario) -> np.
     grasp height [m], shape [O, T]; positive where the descending finger would come down on it."""
     out = np.zeros(scenario.position.shape[:2])
     for o, obj in enumerate(objects):
-        cloud = np.concatenate([obj.vertices, obj.points.astype(np.float64)])
+        cloud = _fit_cloud(obj)
         for t in range(out.shape[1]):
             p = cloud @ Rotation.from_quat(scenario.quat[o, t]).as_matrix().T + scenario.position[o, t]
-            x = p[p[:, 2] >= max(TIP_MIN_Z, p[:, 2].max() - TIP_BELOW_TOP), 0]
+            x = p[_finger_band(p[:, 2]), 0]
             out[o, t] = max(x.max(), -x.min()) - OPEN_GAP / 2
     return out
+
+
+def _fit_cloud(obj: PreparedObject) -> np.ndarray:
+    """The points the fit is judged on: mesh vertices and contact samples [m], float64."""
+    return np.concatenate([obj.vertices, obj.points.astype(np.float64)])
+
+
+def _finger_band(z: np.ndarray) -> np.ndarray:
+    """Mask of the heights z [m] (floor at 0) the fingers span at grasp: from the tip up one finger height."""
+    tip = max(TIP_MIN_Z, z.max() - TIP_BELOW_TOP)
+    band = (z >= tip) & (z <= tip + FINGER_HEIGHT)
+    return band if band.any() else z >= tip
 
 
 def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, float, np.ndarray]:
@@ -134,10 +146,6 @@ def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, floa
     rest_z = -p[:, 2].min()
     z = p[:, 2] + rest_z
     top = z.max()
-    tip = max(TIP_MIN_Z, top - TIP_BELOW_TOP)
-    band = (z >= tip) & (z <= tip + FINGER_HEIGHT)
-    if not band.any():
-        band = z >= tip
-    xy = p[band, :2]
+    xy = p[_finger_band(z), :2]
     lo, hi = xy.min(0), xy.max(0)
     return float(rest_z), float(top), float(hi[0] - lo[0]), (lo + hi) / 2
