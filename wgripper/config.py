@@ -1,4 +1,4 @@
-"""Configuration of the grasp-trial protocol (``../shared/PROTOCOL.md`` v1) and of the simulation numerics.
+"""Configuration of the grasp-trial protocol (``docs/protocol.md``, v2) and of the simulation numerics.
 
 Every constant of the protocol is a field here with its unit. Configs are frozen dataclasses, validated on
 construction, saved to and loaded from TOML (loading never evaluates anything).
@@ -13,7 +13,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+"""Version of the grasp-trial protocol the code implements (docs/protocol.md). v2: solid fingers and palm,
+a force-bounded hand, 'extent' placement, rigid contact validated against MuJoCo."""
 
 
 def check_positive_int(name: str, value: Any) -> None:
@@ -65,11 +67,11 @@ class TrialConfig:
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01
     """Half-range of the object's x/y offset from the hand axis [m]."""
-    placement: str = "com"
-    """What the offset is measured from. 'com' (PROTOCOL v1 as written): the centre of mass. An object
-    whose mass is off the middle of its extent (a chair on its side) then often reaches past a finger's
-    inner face, and the finger comes down on it. 'extent': the middle of the object's x and y extent at
-    grasp height, with the x offset narrowed so the placed extent stays inside the fit limit."""
+    placement: str = "extent"
+    """What the offset is measured from. 'extent' (PROTOCOL v2): the middle of the object's x and y extent
+    at grasp height, with the x offset narrowed so the placed extent stays inside the fit limit. 'com'
+    (PROTOCOL v1): the centre of mass; an object whose mass is off the middle of its extent (a chair on
+    its side) then often reaches past a finger's inner face, and the finger comes down on it."""
     torsion_length: float = 0.005
     """Torsional friction length [m]: each contact resists spin about its normal up to mu * this * f_n."""
 

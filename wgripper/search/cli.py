@@ -30,7 +30,7 @@ def add_design_parser(sub) -> None:
     d.add_argument("--target-difficulty", type=float, default=None, help="D: shake speed to design for [m/s] (default 1.0)")
     d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
     d.add_argument("--placement", default=None, choices=["com", "extent"],
-                   help="object offset from its centre of mass (PROTOCOL v1) or the middle of its extent (default com)")
+                   help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) (default extent)")
     d.add_argument("--generations", type=int, default=None, help="override the budget's generation count")
     d.add_argument("--count", type=int, default=None, help="use only the first COUNT objects of the dataset")
     d.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")

@@ -115,8 +115,8 @@ class DesignRunConfig:
     """Seed of CMA-ES and of the trial randomness."""
     preset: str = "design"
     """Protocol preset."""
-    placement: str = "com"
-    """Where the object's offset is measured from: 'com' (PROTOCOL v1) or 'extent' (``TrialConfig.placement``)."""
+    placement: str = "extent"
+    """Where the object's offset is measured from: 'extent' (PROTOCOL v2) or 'com' (v1) (``TrialConfig.placement``)."""
     workers: int = 2
     """Workers for evaluation (one core each): processes, or Ray actors with executor = 'ray'."""
     executor: str = "auto"
