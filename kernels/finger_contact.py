@@ -1,24 +1,54 @@
-"""Design-dependent contact: object surface points against both finger fields and the floor.
+"""Rigid contact of each world's object against the solid gripper (both fingers, the palm) and the floor.
 
-One thread handles a chunk of ``POINTS_PER_THREAD`` surface points of one world's object
-(``dim=(world_count, ceil(point_capacity / POINTS_PER_THREAD))``): on the CPU the per-thread cost of
-unpacking the kernel's arguments outweighs one point's arithmetic, and the chunk loop has a constant
-bound, so Warp unrolls it and the adjoint stays exact. The
-normal force is a damped penalty on the depth of the point below the finger's displaced inner face (the
-field h of ``finger_field``) or below the floor; friction is a tangential stick spring per point with a
-Coulomb clamp (a viscous regularisation chattered under explicit integration). Forces go into Newton's
-``body_f`` (world-frame wrench about the centre of mass, linear part first) by atomic adds, and the
-reaction along each finger's slide goes into a per-world generalised force.
+The object is represented by surface samples (``PreparedObject.points``). Each sample is tested against
+the finger *solids* (docs/protocol.md, "Solid fingers"): a finger is the closed solid bounded by its
+displaced inner face (the field h of ``finger_field``), its fingertip, its sides and its back; its top
+lies under the palm, which is a solid box of its own. A sample inside a solid is pushed out through the
+nearest face, so nothing passes through a finger at any depth.
 
-Every operation is differentiable: the gradient of the wrench with respect to ``design_control`` flows
-the bilinear field table and ``finger_height``'s Bernstein weights (checked in ``tests/kernels/test_finger_contact.py``).
+**Normals** (docs/protocol.md, "Contact"). A sample on a face of the object carries that face's outward
+normal n_o; a sample on a sharp feature (a hull vertex, a sharp edge) carries none. A face sample is
+pushed along -n_o (a flat object face pressed on a finger's ridge moves along its own normal, whatever
+the ridge's slope), a feature sample along the gripper face's normal (an edge or corner on a finger face
+moves along the finger's normal). A face sample whose normal disagrees with the gripper face by more than
+45 degrees (a top-face sample next to an edge that is pressed into a finger's side) is treated as a
+feature.
+
+**Stiffness per touching pair, not per sample.** The normal force of a sample i in contact with pair p
+(left finger, right finger, floor, palm) is w_i (k d_i - c v_n,i) with w_i = a_i d_i / S_p, where d_i is
+its depth, a_i its area weight and S_p = sum_j a_j d_j over the pair's samples in contact. The pair's
+total force is k sum a d^2 / sum a d, a depth between the mean and the deepest, so a pair is as stiff
+with one corner touching as with a whole face: a corner pressed with 15 N sinks as little as a face.
+It takes two passes: ``accumulate_pair_depth`` sums S_p, ``eval_contact`` applies the forces. The
+stiffness (``SimConfig.contact_stiffness``) is far beyond what explicit integration of a light object
+carries, so ``contact_solve`` takes the springs implicitly.
+
+Friction is a tangential stick spring per sample with a Coulomb clamp at mu f_n, and torsional friction
+a stick twist clamped at mu x torsion_length x f_n (MuJoCo's condim 4), both weighted by w_i like the
+normal force. The forces sum to a wrench on the object (world frame, about the centre of mass, linear part first),
+their reactions to a generalised force on the coupled finger slide and a force on the hand; with them
+go the implicit weights that ``contact_solve`` uses to take the stiff springs implicitly.
+
+One thread handles a chunk of ``POINTS_PER_THREAD`` samples (points are sorted so a chunk is spatially
+compact, and a chunk whose bounding sphere is far from every solid is skipped with one test); the chunk
+loop has a constant bound, so Warp unrolls it and the adjoint is exact. Every operation is
+differentiable in the design through the field table (checked in ``tests/refine/test_diffsim.py``).
 """
 
 import warp as wp
 
-from wgripper.gripper.design import FINGER_DROP, FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, H_MAX, OPEN_GAP
+from wgripper.gripper.design import (
+    FINGER_DROP,
+    FINGER_HEIGHT,
+    FINGER_THICKNESS,
+    FINGER_WIDTH,
+    H_MAX,
+    OPEN_GAP,
+    PALM_SIZE,
+)
 
 from .finger_field import lookup_finger_field
+from .object_sdf import sdf_lookup
 
 PAD_HALF_WIDTH = wp.constant(FINGER_WIDTH * 0.5)
 PAD_HALF_HEIGHT = wp.constant(FINGER_HEIGHT * 0.5)
@@ -26,84 +56,26 @@ PAD_THICKNESS = wp.constant(FINGER_THICKNESS)
 PAD_DROP = wp.constant(FINGER_DROP)
 HALF_OPEN_GAP = wp.constant(OPEN_GAP * 0.5)
 FIELD_REACH = wp.constant(H_MAX)
+PALM_HALF = wp.constant(wp.vec3(PALM_SIZE[0] * 0.5, PALM_SIZE[1] * 0.5, PALM_SIZE[2] * 0.5))
 
-CONTACT_LEFT = wp.constant(0)
-CONTACT_RIGHT = wp.constant(1)
-CONTACT_FLOOR = wp.constant(2)
-CONTACT_TWIST = wp.constant(3)
-"""Stick slot holding the torsional twist [rad] of (left, right, floor) contact as a vec3."""
-STICK_SLOTS = 4
+PAIR_LEFT = wp.constant(0)
+PAIR_RIGHT = wp.constant(1)
+PAIR_FLOOR = wp.constant(2)
+PAIR_PALM = wp.constant(3)
+PAIRS = 4
+"""Touching pairs per world: left finger, right finger, floor, palm (the slots of stick and twist)."""
+PAIR_COUNT = wp.constant(PAIRS)
 
 POINTS_PER_THREAD = 16
-"""Surface points handled by one thread of ``eval_finger_contact``."""
+"""Surface samples handled by one thread."""
 CHUNK = wp.constant(POINTS_PER_THREAD)
 
-
-@wp.func
-def penalty_contact(
-    depth: float,
-    normal: wp.vec3,
-    v_rel: wp.vec3,
-    stick_prev: wp.vec3,
-    weight: float,
-    mu: float,
-    ke: float,
-    kd: float,
-    kt: float,
-    kt_damp: float,
-    dt: float,
-):
-    """Force [N] on the object at one point in contact, and the point's new stick displacement [m].
-
-    depth: penetration along the normal [m] (> 0); normal: unit, pointing into the object's side;
-    v_rel: object point velocity minus surface velocity [m/s]; stick_prev: previous stick displacement.
-    """
-    v_n = wp.dot(v_rel, normal)
-    f_n = wp.max(weight * (ke * depth - kd * v_n), 0.0)
-    v_t = v_rel - normal * v_n
-    stick = stick_prev - normal * wp.dot(stick_prev, normal) + v_t * dt
-    f_t = -(weight * kt) * stick - (weight * kt_damp) * v_t
-    f_t_len = wp.length(f_t)
-    limit = mu * f_n
-    if f_t_len > limit:
-        f_t = f_t * (limit / (f_t_len + 1.0e-12))
-        # Slipping: the spring is reset to the length that carries the Coulomb force.
-        stick = -f_t / (weight * kt + 1.0e-12)
-    return normal * f_n + f_t, stick
+HOLD_START = wp.constant(1.85)
+HOLD_END = wp.constant(2.00)
 
 
 @wp.func
-def torsion_contact(
-    f_n: float,
-    normal: wp.vec3,
-    w_rel: wp.vec3,
-    twist_prev: float,
-    weight: float,
-    mu: float,
-    torsion_length: float,
-    kt: float,
-    kt_damp: float,
-    dt: float,
-):
-    """Torsional friction torque [N m] about the normal at one point, and the new twist [rad].
-
-    A stick twist with a Coulomb clamp at mu * torsion_length * f_n (torsional friction as in MuJoCo's
-    condim 4): without it a pinch that touches an object on one edge lets the object swing about the
-    pinch axis freely. Stiffness and damping are the tangential ones times torsion_length^2.
-    """
-    w_n = wp.dot(w_rel, normal)
-    twist = twist_prev + w_n * dt
-    l2 = torsion_length * torsion_length
-    tau = -(weight * kt * l2) * twist - (weight * kt_damp * l2) * w_n
-    limit = mu * torsion_length * f_n
-    if wp.abs(tau) > limit:
-        tau = wp.sign(tau) * limit
-        twist = -tau / (weight * kt * l2 + 1.0e-20)
-    return normal * tau, twist
-
-
-@wp.func
-def finger_penetration(
+def finger_solid_depth(
     field_table: wp.array4d[wp.vec3],
     design: int,
     finger: int,
@@ -111,207 +83,658 @@ def finger_penetration(
     hand: wp.vec3,
     slide: float,
 ):
-    """(depth [m], outward unit normal) of point p against one finger; depth <= 0 means no contact."""
+    """(depth [m], outward unit normal of the nearest face) of world point p inside one finger's solid.
+
+    depth <= 0 means outside. Faces: the displaced inner face (depth measured along its normal), the
+    back, the two sides and the fingertip; the top is covered by the palm.
+    """
     v = p[1] - hand[1]
     w = p[2] - (hand[2] - PAD_DROP)
-    if wp.abs(v) > PAD_HALF_WIDTH or wp.abs(w) > PAD_HALF_HEIGHT:
+    if wp.abs(v) >= PAD_HALF_WIDTH or wp.abs(w) >= PAD_HALF_HEIGHT:
         return float(0.0), wp.vec3(0.0)
     sign = 1.0
     if finger == 1:
         sign = -1.0
-    # Neutral inner face of this finger, and the point's distance in front of it along the face normal.
+    # a: the point's distance in front of the neutral inner face, toward the object.
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
-    ahead = sign * (p[0] - face_x)
-    if ahead > FIELD_REACH:
+    a = sign * (p[0] - face_x)
+    if a <= -PAD_THICKNESS or a >= FIELD_REACH:
         return float(0.0), wp.vec3(0.0)
     hf = lookup_finger_field(field_table, design, finger, v, w)
-    pen = hf[0] - ahead
-    if pen <= 0.0 or pen > PAD_THICKNESS + hf[0]:
+    if a >= hf[0]:
         return float(0.0), wp.vec3(0.0)
     n = wp.normalize(wp.vec3(sign, -hf[1], -hf[2]))
-    return pen * wp.abs(n[0]), n
+    depth = (hf[0] - a) * wp.abs(n[0])
+    d_back = a + PAD_THICKNESS
+    if d_back < depth:
+        depth = d_back
+        n = wp.vec3(-sign, 0.0, 0.0)
+    d_side = PAD_HALF_WIDTH - wp.abs(v)
+    if d_side < depth:
+        depth = d_side
+        n = wp.vec3(0.0, wp.sign(v), 0.0)
+    d_tip = w + PAD_HALF_HEIGHT
+    if d_tip < depth:
+        depth = d_tip
+        n = wp.vec3(0.0, 0.0, -1.0)
+    return depth, n
 
 
 @wp.func
-def point_contact(
-    world: int,
-    i: int,
-    k: int,
-    X: wp.transform,
-    qd: wp.spatial_vector,
-    design: int,
-    mu: float,
-    contact_scale: float,
-    hand: wp.vec3,
-    hand_v: wp.vec3,
-    slide: float,
-    slide_v: float,
-    point_position: wp.array[wp.vec3],
-    point_weight: wp.array[float],
+def palm_depth(p: wp.vec3, hand: wp.vec3):
+    """(depth [m], outward unit normal of the nearest face) of world point p inside the palm box."""
+    q = p - hand
+    dx = PALM_HALF[0] - wp.abs(q[0])
+    dy = PALM_HALF[1] - wp.abs(q[1])
+    dz = PALM_HALF[2] - wp.abs(q[2])
+    if dx <= 0.0 or dy <= 0.0 or dz <= 0.0:
+        return float(0.0), wp.vec3(0.0)
+    if dz <= dx and dz <= dy:
+        return dz, wp.vec3(0.0, 0.0, wp.sign(q[2]))
+    if dy <= dx:
+        return dy, wp.vec3(0.0, wp.sign(q[1]), 0.0)
+    return dx, wp.vec3(wp.sign(q[0]), 0.0, 0.0)
+
+
+@wp.func
+def pair_depths(
     field_table: wp.array4d[wp.vec3],
-    stick_in: wp.array3d[wp.vec3],
-    ke: float,
-    kd: float,
+    design: int,
+    p: wp.vec3,
+    feature: bool,
+    hand: wp.vec3,
+    slide: float,
+):
+    """Depths [m] of world point p in (left finger, right finger, floor, palm) as a vec4, with the
+    outward normals of the left and right finger and palm faces it is nearest to.
+
+    Only feature samples (``feature``: a sharp edge or corner) are tested against the fingers; an object's
+    faces meet the fingers through the finger-surface samples (``eval_finger_samples``)."""
+    dl = float(0.0)
+    dr = float(0.0)
+    nl = wp.vec3(0.0)
+    nr = wp.vec3(0.0)
+    if feature:
+        dl, nl = finger_solid_depth(field_table, design, 0, p, hand, slide)
+        dr, nr = finger_solid_depth(field_table, design, 1, p, hand, slide)
+    dp, np_ = palm_depth(p, hand)
+    return wp.vec4(dl, dr, -p[2], dp), nl, nr, np_
+
+
+@wp.func
+def box_gap(q: wp.vec3, lo: wp.vec3, hi: wp.vec3):
+    """Distance [m] from q to the axis-aligned box [lo, hi] (0 inside)."""
+    d = wp.vec3(
+        wp.max(wp.max(lo[0] - q[0], q[0] - hi[0]), 0.0),
+        wp.max(wp.max(lo[1] - q[1], q[1] - hi[1]), 0.0),
+        wp.max(wp.max(lo[2] - q[2], q[2] - hi[2]), 0.0),
+    )
+    return wp.length(d)
+
+
+@wp.func
+def chunk_is_near(center: wp.vec3, radius: float, hand: wp.vec3, slide: float, reach: float):
+    """Whether a sphere (world centre [m], radius [m]) may touch the floor, the palm or a finger whose
+    inner face reaches at most ``reach`` [m] past its neutral plane."""
+    if center[2] - radius < 0.0:
+        return True
+    q = center - hand
+    if box_gap(q, -PALM_HALF, PALM_HALF) < radius:
+        return True
+    # Both fingers as one mirrored slab: |x| between the furthest protrusion and the back face.
+    inner = HALF_OPEN_GAP - slide - reach
+    outer = HALF_OPEN_GAP - slide + PAD_THICKNESS
+    qm = wp.vec3(wp.abs(q[0]), q[1], q[2] + PAD_DROP)
+    lo = wp.vec3(inner, -PAD_HALF_WIDTH, -PAD_HALF_HEIGHT)
+    hi = wp.vec3(outer, PAD_HALF_WIDTH, PAD_HALF_HEIGHT)
+    return box_gap(qm, lo, hi) < radius
+
+
+@wp.func
+def pair_force(
+    depth: float,
+    normal: wp.vec3,
+    v_rel: wp.vec3,
+    w_rel: wp.vec3,
+    stick_prev: wp.vec3,
+    twist_prev: float,
+    weight: float,
+    mu: float,
+    k: float,
+    c: float,
     kt: float,
-    kt_damp: float,
+    ct: float,
     torsion_length: float,
     dt: float,
-    stick_out: wp.array3d[wp.vec3],
-    body_f_out: wp.array[wp.spatial_vector],
-    finger_force_out: wp.array[float],
-    penetration_out: wp.array[float],
 ):
-    """Contact of surface point k (the object's i-th) against the floor and both fingers."""
-    com = wp.transform_get_translation(X)
-    p = wp.transform_point(X, point_position[k])
-    r = p - com
-    omega = wp.spatial_bottom(qd)
-    v_p = wp.spatial_top(qd) + wp.cross(omega, r)
-    weight = point_weight[k] * contact_scale
-    twist_prev = stick_in[world, i, CONTACT_TWIST]
-    twist = wp.vec3(0.0)
+    """Force [N] and torque about the normal [N m] of one sample, its new stick [m] and twist [rad], and
+    the implicit weights (normal, tangential, torsional) [N s/m, N s/m, N m s] of ``contact_solve``.
 
-    force = wp.vec3(0.0)
-    torque = wp.vec3(0.0)
-    deepest = float(0.0)
+    depth > 0 along ``normal`` (unit, the direction the object is pushed); v_rel / w_rel: the object's
+    point velocity / spin minus the surface's [m/s], [rad/s]; weight: the sample's share w_i of its pair.
+    The spring forces are taken at the end of the step (depth - v_n dt, stick + v_t dt), so that with
+    the implicit weights (the force's derivative in the relative velocity: w (k dt + c)) a linearly
+    implicit step resolves them; an implicit weight is zero where its force is clamped (separating,
+    slipping).
+    """
+    v_n = wp.dot(v_rel, normal)
+    kn = weight * (k * dt + c)
+    f_n = weight * k * depth - kn * v_n
+    # A sample's force k a d^2 / S grows up to twice as fast with its own depth as w k d: the implicit
+    # weight takes the larger slope, which only ever adds damping.
+    imp_n = weight * (2.0 * k * dt + c)
+    if f_n <= 0.0:
+        f_n = 0.0
+        imp_n = 0.0
+    v_t = v_rel - normal * v_n
+    stick = stick_prev - normal * wp.dot(stick_prev, normal) + v_t * dt
+    kt_w = weight * kt + 1.0e-9
+    f_t = -kt_w * stick - (weight * ct) * v_t
+    imp_t = weight * (kt * dt + ct)
+    limit = mu * f_n
+    f_t_len = wp.length(f_t)
+    if f_t_len > limit:
+        f_t = f_t * (limit / (f_t_len + 1.0e-12))
+        # Slipping: the spring is reset to the length that carries the Coulomb force.
+        stick = -f_t / kt_w
+        imp_t = 0.0
+    # Torsional friction about the normal: stiffness and damping are the tangential ones times l^2.
+    w_n = wp.dot(w_rel, normal)
+    twist = twist_prev + w_n * dt
+    l2 = torsion_length * torsion_length
+    tau = -(kt_w * l2) * twist - (weight * ct * l2) * w_n
+    imp_r = imp_t * l2
+    tau_limit = mu * torsion_length * f_n
+    if wp.abs(tau) > tau_limit:
+        tau = wp.sign(tau) * tau_limit
+        twist = -tau / (kt_w * l2)
+        imp_r = 0.0
+    return normal * f_n + f_t, normal * tau, stick, twist, wp.vec3(imp_n, imp_t, imp_r)
 
-    # Floor, z = 0.
-    if p[2] < 0.0:
-        up = wp.vec3(0.0, 0.0, 1.0)
-        f, s = penalty_contact(
-            -p[2], up, v_p, stick_in[world, i, CONTACT_FLOOR], weight, mu, ke, kd, kt, kt_damp, dt
-        )
-        tau, tw = torsion_contact(wp.dot(f, up), up, omega, twist_prev[2], weight, mu, torsion_length, kt, kt_damp, dt)
-        force += f
-        torque += tau
-        twist[2] = tw
-        stick_out[world, i, CONTACT_FLOOR] = s
-        deepest = wp.max(deepest, -p[2])
-    else:
-        stick_out[world, i, CONTACT_FLOOR] = wp.vec3(0.0)
 
-    slide_force = float(0.0)
-    for finger in range(2):
-        depth, n = finger_penetration(field_table, design, finger, p, hand, slide)
-        if depth > 0.0:
-            slide_dir = 1.0
-            if finger == 1:
-                slide_dir = -1.0
-            v_surface = hand_v + wp.vec3(slide_dir * slide_v, 0.0, 0.0)
-            f, s = penalty_contact(
-                depth, n, v_p - v_surface, stick_in[world, i, finger], weight, mu, ke, kd, kt, kt_damp, dt
-            )
-            # The fingers translate only, so the relative spin is the object's.
-            tau, tw = torsion_contact(
-                wp.dot(f, n), n, omega, twist_prev[finger], weight, mu, torsion_length, kt, kt_damp, dt
-            )
-            force += f
-            torque += tau
-            twist[finger] = tw
-            slide_force -= slide_dir * f[0]
-            stick_out[world, i, finger] = s
-            deepest = wp.max(deepest, depth)
-        else:
-            stick_out[world, i, finger] = wp.vec3(0.0)
-    stick_out[world, i, CONTACT_TWIST] = twist
+@wp.func
+def add_row(
+    imp: float,
+    lin: wp.vec3,
+    ang: wp.vec3,
+    slide: float,
+    a_ll: wp.mat33,
+    a_la: wp.mat33,
+    a_aa: wp.mat33,
+    a_ls: wp.vec3,
+    a_as: wp.vec3,
+    a_ss: float,
+):
+    """Add imp * j j^T to the blocks of the implicit matrix, for the row j = (lin, ang, slide) of the
+    generalised velocity (object linear [m/s], object angular [rad/s], finger slide [m/s])."""
+    return (
+        a_ll + imp * wp.outer(lin, lin),
+        a_la + imp * wp.outer(lin, ang),
+        a_aa + imp * wp.outer(ang, ang),
+        a_ls + (imp * slide) * lin,
+        a_as + (imp * slide) * ang,
+        a_ss + imp * slide * slide,
+    )
 
-    if deepest > 0.0:
-        wp.atomic_add(body_f_out, world, wp.spatial_vector(force, wp.cross(r, force) + torque))
-        wp.atomic_add(finger_force_out, world, slide_force)
-        wp.atomic_max(penetration_out, world, deepest)
+
+@wp.func
+def implicit_rows(
+    imp: wp.vec3,
+    n: wp.vec3,
+    r: wp.vec3,
+    slide_sign: float,
+    a_ll: wp.mat33,
+    a_la: wp.mat33,
+    a_aa: wp.mat33,
+    a_ls: wp.vec3,
+    a_as: wp.vec3,
+    a_ss: float,
+):
+    """Add one contact's implicit weights (normal, tangential, torsional: ``pair_force``) to the blocks.
+
+    The rows: the normal (n, r x n, -sign n_x); the tangential rows (e_a, r x e_a, -sign delta_ax) summed
+    over the axes a in closed form, minus the normal; the spin about the normal (0, n, 0). slide_sign is
+    +1 on the left finger, -1 on the right, 0 on the floor and palm (the finger moves with its slide).
+    """
+    s_x = -slide_sign
+    a_ll, a_la, a_aa, a_ls, a_as, a_ss = add_row(
+        imp[0] - imp[1], n, wp.cross(r, n), s_x * n[0], a_ll, a_la, a_aa, a_ls, a_as, a_ss)
+    a_ll, a_la, a_aa, a_ls, a_as, a_ss = add_row(
+        imp[2], wp.vec3(0.0), n, 0.0, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
+    rx = wp.skew(r)
+    ex = wp.vec3(1.0, 0.0, 0.0)
+    a_ll += imp[1] * wp.identity(n=3, dtype=float)
+    a_la += imp[1] * wp.transpose(rx)
+    a_aa += imp[1] * (rx * wp.transpose(rx))
+    a_ls += (imp[1] * s_x) * ex
+    a_as += (imp[1] * s_x) * wp.cross(r, ex)
+    a_ss += imp[1] * s_x * s_x
+    return a_ll, a_la, a_aa, a_ls, a_as, a_ss
 
 
 @wp.kernel
-def eval_finger_contact(
+def eval_object_samples(
     # In:
     body_q: wp.array[wp.transform],
     body_qd: wp.array[wp.spatial_vector],
     world_object: wp.array[int],
     world_design: wp.array[int],
     world_mu: wp.array[float],
-    world_contact_scale: wp.array[float],
+    world_stiffness: wp.array[float],
+    world_damping: wp.array[float],
+    world_finger_reach: wp.array[float],
+    world_step: wp.array[int],
     object_point_start: wp.array[int],
     object_point_count: wp.array[int],
-    object_radius: wp.array[float],
+    object_chunk_start: wp.array[int],
+    chunk_center: wp.array[wp.vec3],
+    chunk_radius: wp.array[float],
     point_position: wp.array[wp.vec3],
     point_weight: wp.array[float],
+    point_normal: wp.array[wp.vec3],
     field_table: wp.array4d[wp.vec3],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
     finger_slide_vel: wp.array[float],
     stick_in: wp.array3d[wp.vec3],
-    ke: float,
-    kd: float,
-    kt: float,
-    kt_damp: float,
+    twist_in: wp.array2d[wp.vec4],
+    stamp_in: wp.array2d[int],
+    friction_ratio: float,
     torsion_length: float,
     dt: float,
+    # Scratch:
+    contact_index: wp.array2d[int],
     # Out:
     stick_out: wp.array3d[wp.vec3],
-    body_f_out: wp.array[wp.spatial_vector],
+    twist_out: wp.array2d[wp.vec4],
+    stamp_out: wp.array2d[int],
+    wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
     penetration_out: wp.array[float],
+    hold_penetration_out: wp.array[float],
 ):
-    """Accumulate finger and floor contact of every object point into body_f_out and finger_force_out.
+    """Contact of the object's samples against the floor, the palm and (sharp features only) the
+    fingers; one thread a world.
+
+    A first loop finds the samples in contact (chunks whose bounding sphere is far from every solid are
+    skipped) and sums S_p per pair; a second applies the forces with the weights w_i = a_i d_i / S_p.
 
     body_q, body_qd: object pose and twist (body index = world), shape [world_count].
-    point_position: object-frame surface points about the centre of mass [m], shape [total_points].
-    point_weight: area weight of each point [1], shape [total_points].
-    world_contact_scale: multiplier on every point weight of a world [1], shape [world_count].
+    world_stiffness / world_damping: pair stiffness k [N/m] and damping c [N s/m], shape [world_count].
+    world_finger_reach: the furthest either finger of the world's design reaches toward the object [m].
+    world_step: steps taken so far (t = step dt at the start of this step), shape [world_count], int.
+    object_chunk_start: first chunk of each object, shape [object_count]; chunk_center [m] (object
+        frame) and chunk_radius [m] bound each chunk's samples, shape [total_chunks].
+    point_position [m], point_weight [1], point_normal (zero on features): shape [total_points].
     field_table: tabulated finger fields (h [m], dh/dv, dh/dw), shape [design_count, 2, NV, NW].
     hand_pos / hand_vel: palm centre [m] and its velocity [m/s], shape [world_count].
     finger_slide / finger_slide_vel: each finger's travel toward the centre [m], [m/s], shape [world_count].
-    stick_in / stick_out: stick displacement [m] per (world, point, contact) in slots 0-2 (left, right,
-        floor) and the torsional twists [rad] in slot 3, shape [world_count, capacity, STICK_SLOTS].
-    torsion_length: torsional friction length [m] (PROTOCOL: 5 mm).
-    finger_force_out: generalised force on the (coupled) slide [N], shape [world_count].
-    penetration_out: largest contact depth so far [m], shape [world_count].
+    stick_in / stick_out: stick displacement [m] per (world, sample, pair), shape [world_count, capacity, 4];
+    twist_in / twist_out: torsional twist [rad] per (world, sample), one per pair; stamp_in / stamp_out:
+        the step at which a sample's stick was last written (older ones count as zero), int.
+    contact_index: scratch list of the samples in contact, shape [world_count, capacity], int.
+    wrench_out: contact wrench on the object (force, torque about the centre of mass) [N], [N m];
+        ``contact_solve`` turns it into Newton's body_f. finger_force_out: generalised force on the
+        coupled slide [N]; hand_force_out: force on fingers and palm [N].
+    implicit_mat_out / implicit_vec_out / implicit_slide_out: dt * sum of (implicit weight) j j^T over
+        the contact rows j of the relative velocity in the generalised velocity (object linear, angular,
+        slide): blocks (linear-linear, linear-angular, angular-angular) [world_count, 3] mat33,
+        (linear-slide, angular-slide) [world_count, 2] vec3 and slide-slide [world_count].
+    hand_implicit_out: the same per hand axis, diagonal [kg], shape [world_count], vec3.
+    penetration_out / hold_penetration_out: deepest finger or palm contact over the trial / during the
+        hold (1.85-2.0 s) [m], shape [world_count].
     """
-    world, chunk = wp.tid()
+    world = wp.tid()
     obj = world_object[world]
     count = object_point_count[obj]
-    first = chunk * CHUNK
-    if first >= count:
-        return
     X = body_q[world]
-    com = wp.transform_get_translation(X)
     hand = hand_pos[world]
     slide = finger_slide[world]
-    radius = object_radius[obj]
+    reach = world_finger_reach[world]
+    design = world_design[world]
+    start = object_point_start[obj]
+    step = world_step[world]
 
-    # Cull a whole world whose bounding sphere touches neither the floor nor a finger's reach.
-    near_floor = com[2] - radius < 0.0
-    dy = wp.abs(com[1] - hand[1]) - radius
-    dz = wp.abs(com[2] - (hand[2] - PAD_DROP)) - radius
-    gap_reach = HALF_OPEN_GAP - slide - FIELD_REACH - radius
-    near_fingers = dy < PAD_HALF_WIDTH and dz < PAD_HALF_HEIGHT and wp.abs(com[0] - hand[0]) > gap_reach
-    if not near_floor and not near_fingers:
-        for c in range(CHUNK):
-            i = first + c
-            if i < count:
-                stick_out[world, i, 0] = wp.vec3(0.0)
-                stick_out[world, i, 1] = wp.vec3(0.0)
-                stick_out[world, i, 2] = wp.vec3(0.0)
-                stick_out[world, i, 3] = wp.vec3(0.0)
+    # Loop 1: which samples touch, and each pair's S_p.
+    s_pair = wp.vec4(0.0)
+    m = int(0)
+    for chunk in range((count + CHUNK - 1) / CHUNK):
+        k_chunk = object_chunk_start[obj] + chunk
+        if chunk_is_near(wp.transform_point(X, chunk_center[k_chunk]), chunk_radius[k_chunk], hand, slide, reach):
+            for i in range(chunk * CHUNK, wp.min(chunk * CHUNK + CHUNK, count)):
+                p = wp.transform_point(X, point_position[start + i])
+                feature = wp.length_sq(point_normal[start + i]) < 0.5
+                d, nl, nr, npalm = pair_depths(field_table, design, p, feature, hand, slide)
+                dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
+                if dp[0] + dp[1] + dp[2] + dp[3] > 0.0:
+                    s_pair += dp * point_weight[start + i]
+                    contact_index[world, m] = i
+                    m += 1
+    if m == 0:
         return
 
+    # Loop 2: the forces of the samples in contact.
+    com = wp.transform_get_translation(X)
     qd = body_qd[world]
-    design = world_design[world]
+    omega = wp.spatial_bottom(qd)
+    v_com = wp.spatial_top(qd)
     mu = world_mu[world]
+    k = world_stiffness[world]
+    cd = world_damping[world]
+    kt = k * friction_ratio
+    ct = cd * friction_ratio
     hand_v = hand_vel[world]
     slide_v = finger_slide_vel[world]
-    start = object_point_start[obj]
-    for c in range(CHUNK):
-        i = first + c
-        if i < count:
-            point_contact(
-                world, i, start + i, X, qd, design, mu, world_contact_scale[world], hand, hand_v, slide, slide_v,
-                point_position, point_weight, field_table, stick_in, ke, kd, kt, kt_damp, torsion_length, dt,
-                stick_out, body_f_out, finger_force_out, penetration_out,
+    t = float(step) * dt
+    in_hold = t >= HOLD_START and t <= HOLD_END
+    force = wp.vec3(0.0)
+    torque = wp.vec3(0.0)
+    hand_force = wp.vec3(0.0)
+    slide_force = float(0.0)
+    deepest = float(0.0)
+    a_ll = wp.mat33()
+    a_la = wp.mat33()
+    a_aa = wp.mat33()
+    a_ls = wp.vec3(0.0)
+    a_as = wp.vec3(0.0)
+    a_ss = float(0.0)
+    hand_imp = wp.vec3(0.0)
+    for c in range(m):
+        i = contact_index[world, c]
+        j = start + i
+        p = wp.transform_point(X, point_position[j])
+        feature = wp.length_sq(point_normal[j]) < 0.5
+        r = p - com
+        v_p = v_com + wp.cross(omega, r)
+        a = point_weight[j]
+        d, nl, nr, npalm = pair_depths(field_table, design, p, feature, hand, slide)
+        fresh = stamp_in[world, i] == step - 1
+        tw_prev = wp.vec4(0.0)
+        if fresh:
+            tw_prev = twist_in[world, i]
+        tw = wp.vec4(0.0)
+        for pair in range(PAIR_COUNT):
+            depth = d[pair]
+            s_new = wp.vec3(0.0)
+            if depth > 0.0:
+                n = wp.vec3(0.0, 0.0, 1.0)
+                v_surface = wp.vec3(0.0)
+                slide_sign = float(0.0)
+                if pair == PAIR_LEFT:
+                    n = nl
+                    v_surface = hand_v + wp.vec3(slide_v, 0.0, 0.0)
+                    slide_sign = 1.0
+                elif pair == PAIR_RIGHT:
+                    n = nr
+                    v_surface = hand_v - wp.vec3(slide_v, 0.0, 0.0)
+                    slide_sign = -1.0
+                elif pair == PAIR_PALM:
+                    n = npalm
+                    v_surface = hand_v
+                weight = a * depth / (s_pair[pair] + 1.0e-12)
+                stick_prev = wp.vec3(0.0)
+                if fresh:
+                    stick_prev = stick_in[world, i, pair]
+                # The gripper and floor do not spin, so the relative spin is the object's.
+                f, tau, s_f, tw_new, imp = pair_force(
+                    depth, n, v_p - v_surface, omega, stick_prev, tw_prev[pair], weight, mu, k, cd, kt, ct,
+                    torsion_length, dt,
+                )
+                s_new = s_f
+                force += f
+                torque += wp.cross(r, f) + tau
+                tw[pair] = tw_new
+                a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
+                    imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
+                if pair != PAIR_FLOOR:
+                    hand_force -= f
+                    hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
+                    deepest = wp.max(deepest, depth)
+                if pair == PAIR_LEFT:
+                    slide_force -= f[0]
+                elif pair == PAIR_RIGHT:
+                    slide_force += f[0]
+            stick_out[world, i, pair] = s_new
+        twist_out[world, i] = tw
+        stamp_out[world, i] = step
+
+    wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
+    wp.atomic_add(finger_force_out, world, slide_force)
+    wp.atomic_add(hand_force_out, world, hand_force)
+    add_implicit(world, a_ll * dt, a_la * dt, a_aa * dt, a_ls * dt, a_as * dt, a_ss * dt, hand_imp * dt,
+                 implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
+    if deepest > 0.0:
+        wp.atomic_max(penetration_out, world, deepest)
+        if in_hold:
+            wp.atomic_max(hold_penetration_out, world, deepest)
+
+
+@wp.func
+def add_implicit(
+    world: int,
+    a_ll: wp.mat33,
+    a_la: wp.mat33,
+    a_aa: wp.mat33,
+    a_ls: wp.vec3,
+    a_as: wp.vec3,
+    a_ss: float,
+    hand_imp: wp.vec3,
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+):
+    """Atomically add one thread's implicit blocks to its world's."""
+    wp.atomic_add(implicit_mat_out, world, 0, a_ll)
+    wp.atomic_add(implicit_mat_out, world, 1, a_la)
+    wp.atomic_add(implicit_mat_out, world, 2, a_aa)
+    wp.atomic_add(implicit_vec_out, world, 0, a_ls)
+    wp.atomic_add(implicit_vec_out, world, 1, a_as)
+    wp.atomic_add(implicit_slide_out, world, a_ss)
+    wp.atomic_add(hand_implicit_out, world, hand_imp)
+
+
+@wp.func
+def finger_sample_world(q: wp.vec3, finger: int, hand: wp.vec3, slide: float):
+    """World position [m] of finger-frame point q = (a, v, w) of the left (0) or right (1) finger."""
+    sign = 1.0
+    if finger == 1:
+        sign = -1.0
+    face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
+    return wp.vec3(face_x + sign * q[0], hand[1] + q[1], hand[2] - PAD_DROP + q[2])
+
+
+@wp.kernel
+def eval_finger_samples(
+    # In:
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    world_mu: wp.array[float],
+    world_stiffness: wp.array[float],
+    world_damping: wp.array[float],
+    world_step: wp.array[int],
+    object_radius: wp.array[float],
+    object_sdf_start: wp.array[int],
+    object_sdf_origin: wp.array[wp.vec3],
+    object_sdf_spacing: wp.array[float],
+    object_sdf_dims: wp.array[wp.vec3i],
+    sdf: wp.array[float],
+    finger_sample: wp.array3d[wp.vec3],
+    finger_weight: wp.array3d[float],
+    finger_chunk_center: wp.array3d[wp.vec3],
+    finger_chunk_radius: wp.array3d[float],
+    hand_pos: wp.array[wp.vec3],
+    hand_vel: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    finger_slide_vel: wp.array[float],
+    stick_in: wp.array3d[wp.vec3],
+    twist_in: wp.array3d[float],
+    stamp_in: wp.array3d[int],
+    friction_ratio: float,
+    torsion_length: float,
+    dt: float,
+    # Scratch:
+    contact_index: wp.array3d[int],
+    # Out:
+    stick_out: wp.array3d[wp.vec3],
+    twist_out: wp.array3d[float],
+    stamp_out: wp.array3d[int],
+    wrench_out: wp.array[wp.spatial_vector],
+    finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+    penetration_out: wp.array[float],
+    hold_penetration_out: wp.array[float],
+):
+    """Contact of each finger's surface samples inside the object; one thread a (world, finger).
+
+    A finger sample inside the object is pushed out along the object's own normal (the gradient of its
+    distance grid), so a flat object face pressed on a finger's ridge moves along the face's normal.
+    The finger's samples form one touching pair with its own S_p, as in ``eval_object_samples``.
+
+    object_radius: bounding-sphere radius [m]; sdf: every object's distance grid (``object_sdf``),
+        indexed from object_sdf_start, with its origin [m], spacing [m] and dims.
+    finger_sample: finger-frame (a, v, w) [m], shape [design_count, 2, S] (``finger_surface``);
+        finger_weight [cm^2] the same shape; finger_chunk_center / radius: bounding sphere [m] of each
+        run of ``POINTS_PER_THREAD`` samples in the finger frame, shape [design_count, 2, chunks].
+    stick, twist, stamp and contact_index: per (world, finger, sample), shape [world_count, 2, S].
+    Other arrays as in ``eval_object_samples``.
+    """
+    world, finger = wp.tid()
+    design = world_design[world]
+    count = finger_sample.shape[2]
+    obj = world_object[world]
+    X = body_q[world]
+    hand = hand_pos[world]
+    slide = finger_slide[world]
+    start = object_sdf_start[obj]
+    origin = object_sdf_origin[obj]
+    spacing = object_sdf_spacing[obj]
+    dims = object_sdf_dims[obj]
+    step = world_step[world]
+    com = wp.transform_get_translation(X)
+    X_inv = wp.transform_inverse(X)
+
+    # Loop 1: which samples are inside the object, and the pair's S_p.
+    s_pair = float(0.0)
+    m = int(0)
+    for chunk in range((count + CHUNK - 1) / CHUNK):
+        c_world = finger_sample_world(finger_chunk_center[design, finger, chunk], finger, hand, slide)
+        radius = finger_chunk_radius[design, finger, chunk]
+        if wp.length(c_world - com) < object_radius[obj] + radius:
+            d_c, g_c = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, c_world))
+            if d_c < radius:
+                for i in range(chunk * CHUNK, wp.min(chunk * CHUNK + CHUNK, count)):
+                    q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
+                    d, g = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
+                    if d < 0.0:
+                        s_pair += -d * finger_weight[design, finger, i]
+                        contact_index[world, finger, m] = i
+                        m += 1
+    if m == 0:
+        return
+
+    # Loop 2: the forces.
+    qd = body_qd[world]
+    omega = wp.spatial_bottom(qd)
+    v_com = wp.spatial_top(qd)
+    mu = world_mu[world]
+    k = world_stiffness[world]
+    cd = world_damping[world]
+    kt = k * friction_ratio
+    ct = cd * friction_ratio
+    slide_sign = 1.0
+    if finger == 1:
+        slide_sign = -1.0
+    v_finger = hand_vel[world] + wp.vec3(slide_sign * finger_slide_vel[world], 0.0, 0.0)
+    t = float(step) * dt
+    in_hold = t >= HOLD_START and t <= HOLD_END
+    force = wp.vec3(0.0)
+    torque = wp.vec3(0.0)
+    deepest = float(0.0)
+    a_ll = wp.mat33()
+    a_la = wp.mat33()
+    a_aa = wp.mat33()
+    a_ls = wp.vec3(0.0)
+    a_as = wp.vec3(0.0)
+    a_ss = float(0.0)
+    hand_imp = wp.vec3(0.0)
+    for c in range(m):
+        i = contact_index[world, finger, c]
+        q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
+        phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
+        s_new = wp.vec3(0.0)
+        tw_new = float(0.0)
+        if wp.length_sq(grad) > 1.0e-12:
+            depth = -phi
+            # The object is pushed against its outward normal at the finger point.
+            n = -wp.normalize(wp.transform_vector(X, grad))
+            r = q - com
+            v_rel = v_com + wp.cross(omega, r) - v_finger
+            weight = finger_weight[design, finger, i] * depth / (s_pair + 1.0e-12)
+            stick_prev = wp.vec3(0.0)
+            twist_prev = float(0.0)
+            if stamp_in[world, finger, i] == step - 1:
+                stick_prev = stick_in[world, finger, i]
+                twist_prev = twist_in[world, finger, i]
+            f, tau, s_f, tw_f, imp = pair_force(
+                depth, n, v_rel, omega, stick_prev, twist_prev, weight, mu, k, cd, kt, ct, torsion_length, dt,
             )
+            s_new = s_f
+            tw_new = tw_f
+            force += f
+            torque += wp.cross(r, f) + tau
+            a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
+                imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
+            hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
+            deepest = wp.max(deepest, depth)
+        stick_out[world, finger, i] = s_new
+        twist_out[world, finger, i] = tw_new
+        stamp_out[world, finger, i] = step
+
+    wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
+    wp.atomic_add(finger_force_out, world, -slide_sign * force[0])
+    wp.atomic_add(hand_force_out, world, -force)
+    add_implicit(world, a_ll * dt, a_la * dt, a_aa * dt, a_ls * dt, a_as * dt, a_ss * dt, hand_imp * dt,
+                 implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
+    if deepest > 0.0:
+        wp.atomic_max(penetration_out, world, deepest)
+        if in_hold:
+            wp.atomic_max(hold_penetration_out, world, deepest)
 
 
-def contact_launch_dim(world_count: int, point_capacity: int) -> tuple[int, int]:
-    """Launch dimensions of ``eval_finger_contact``: (world_count, chunks of points)."""
-    return (world_count, (point_capacity + POINTS_PER_THREAD - 1) // POINTS_PER_THREAD)
+@wp.kernel
+def clear_accumulators(
+    # Out:
+    wrench_out: wp.array[wp.spatial_vector],
+    finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+):
+    """Zero the per-step force accumulators of every world; dim world_count."""
+    world = wp.tid()
+    wrench_out[world] = wp.spatial_vector()
+    finger_force_out[world] = 0.0
+    hand_force_out[world] = wp.vec3(0.0)
+    for b in range(3):
+        implicit_mat_out[world, b] = wp.mat33()
+    implicit_vec_out[world, 0] = wp.vec3(0.0)
+    implicit_vec_out[world, 1] = wp.vec3(0.0)
+    implicit_slide_out[world] = 0.0
+    hand_implicit_out[world] = wp.vec3(0.0)
+
+

@@ -1,9 +1,10 @@
-"""The open-loop trial schedule on the device: hand trajectory, force-bounded finger slide, and labels.
+"""The open-loop trial schedule on the device: hand trajectory and drive, force-bounded finger slide, labels.
 
 One thread a world. Each call advances the world by one step: it integrates the coupled finger slide
-(each finger's position drive clamped to F_grip, plus the contact reaction), moves the hand along the
-protocol's schedule (PROTOCOL.md, "One trial"), records the rest height, grasp and shake labels at their
-times, and zeroes the force accumulators for the next step. No Python runs per step.
+(each finger's position drive clamped to F_grip, plus the contact reaction; the slide stops where the two
+inner faces meet), drives the hand toward the protocol's schedule (docs/protocol.md, "One trial") with
+a force-bounded position drive (500 N per axis, so a finger that lands on an object stops on it), and
+records the rest height, grasp and shake labels at their times. No Python runs per step.
 """
 
 import warp as wp
@@ -64,36 +65,57 @@ def hand_state(
 
 
 @wp.func
-def slide_update(
-    t: float,
-    s: float,
-    s_vel: float,
-    grip: float,
-    contact_force: float,
-    dt: float,
-    max_slide: float,
-    close_time: float,
-    slide_mass: float,
-    drive_kp: float,
-    drive_kd: float,
-):
-    """(slide [m], slide velocity [m/s]) after the step ending at t.
+def slide_target(t: float, close_time: float, max_slide: float):
+    """Target of each finger's slide [m] at time t: open until the close starts, then a ramp to max_slide."""
+    return wp.clamp((t - CLOSE_START) / close_time, 0.0, 1.0) * max_slide
 
-    Coupled slide: both fingers move by the same s, each driven by a position servo bounded by F_grip,
-    plus the contact reaction along the slide.
+
+@wp.func
+def hand_axis(target: float, target_vel: float, x: float, v: float, contact: float, contact_imp: float,
+              dt: float, mass: float, kp: float, kv: float, limit: float):
+    """Velocity change [m/s] of one hand axis over the step: the drive kp (target - x) + kv (target_vel - v)
+    clamped to +-limit, plus the contact force; linearly implicit in the drive's gains (while it is not
+    saturated) and in the contact's (``contact_imp`` = dt * d(force)/d(velocity) [kg])."""
+    f = kp * (target - x - dt * v) + kv * (target_vel - v)
+    imp = dt * (kp * dt + kv)
+    if f > limit:
+        f = limit
+        imp = 0.0
+    elif f < -limit:
+        f = -limit
+        imp = 0.0
+    return dt * (f + contact) / (mass + imp + contact_imp)
+
+
+@wp.func
+def hand_update(
+    target: wp.vec3,
+    target_vel: wp.vec3,
+    x: wp.vec3,
+    v: wp.vec3,
+    contact_force: wp.vec3,
+    contact_imp: wp.vec3,
+    dt: float,
+    hand_mass: float,
+    kp: float,
+    kv: float,
+    force_limit: float,
+):
+    """(palm position [m], velocity [m/s]) after one step of the force-bounded hand drive.
+
+    A stiff position drive with velocity feed-forward on each axis, its force clamped to
+    +-force_limit (PROTOCOL v2: 500 N), gravity compensated, plus the contact force on fingers and palm.
     """
-    t_prev = t - dt
-    target = wp.clamp((t_prev - CLOSE_START) / close_time, 0.0, 1.0) * max_slide
-    drive = wp.clamp(drive_kp * (target - s) - drive_kd * s_vel, -grip, grip)
-    s_vel = s_vel + dt * (2.0 * drive + contact_force) / slide_mass
-    s = s + dt * s_vel
-    if s < 0.0:
-        s = 0.0
-        s_vel = wp.max(s_vel, 0.0)
-    if s > max_slide:
-        s = max_slide
-        s_vel = wp.min(s_vel, 0.0)
-    return wp.vec2(s, s_vel)
+    dv = wp.vec3(
+        hand_axis(target[0], target_vel[0], x[0], v[0], contact_force[0], contact_imp[0], dt, hand_mass, kp, kv,
+                  force_limit),
+        hand_axis(target[1], target_vel[1], x[1], v[1], contact_force[1], contact_imp[1], dt, hand_mass, kp, kv,
+                  force_limit),
+        hand_axis(target[2], target_vel[2], x[2], v[2], contact_force[2], contact_imp[2], dt, hand_mass, kp, kv,
+                  force_limit),
+    )
+    v = v + dv
+    return x + v * dt, v
 
 
 @wp.kernel
@@ -103,55 +125,74 @@ def advance_schedule(
     world_hover_z: wp.array[float],
     world_grasp_z: wp.array[float],
     world_difficulty: wp.array[float],
-    world_grip_force: wp.array[float],
-    finger_force: wp.array[float],
+    world_slide_limit: wp.array[float],
+    slide_dv: wp.array[float],
+    hand_force: wp.array[wp.vec3],
+    hand_implicit: wp.array[wp.vec3],
+    step_in: wp.array[int],
+    slide_in: wp.array[float],
+    slide_vel_in: wp.array[float],
+    hand_in: wp.array[wp.vec3],
+    hand_vel_in: wp.array[wp.vec3],
     dt: float,
     lift: float,
     amplitude: float,
-    max_slide: float,
-    close_time: float,
-    slide_mass: float,
-    drive_kp: float,
-    drive_kd: float,
+    hand_mass: float,
+    hand_kp: float,
+    hand_kv: float,
+    hand_force_limit: float,
     grasp_margin: float,
     shake_radius: float,
     finger_drop: float,
-    # In/Out:
-    world_step: wp.array[int],
-    finger_slide: wp.array[float],
-    finger_slide_vel: wp.array[float],
-    world_rest_z: wp.array[float],
     # Out:
-    hand_pos_out: wp.array[wp.vec3],
+    step_out: wp.array[int],
+    slide_out: wp.array[float],
+    slide_vel_out: wp.array[float],
+    hand_out: wp.array[wp.vec3],
     hand_vel_out: wp.array[wp.vec3],
+    world_rest_z: wp.array[float],
     grasp_out: wp.array[int],
     shake_out: wp.array[int],
     nonfinite_out: wp.array[int],
-    finger_force_next: wp.array[float],
-    body_f_next: wp.array[wp.spatial_vector],
 ):
     """Advance one world by one step of dt [s]; body_q is the object pose after this step's integration.
 
+    The *_in and *_out arrays may be the same arrays (the captured forward pass updates in place) or
+    one set per step (the taped path, so the adjoint sees each step's own values).
     world_hover_z / world_grasp_z: palm-centre heights at start and at grasp [m], shape [world_count].
-    world_step: steps taken so far, shape [world_count], int. finger_slide [m], finger_slide_vel [m/s].
+    world_slide_limit: each world's slide at which the two inner faces meet [m], shape [world_count].
+    slide_dv: the slide's velocity change from ``contact_solve`` [m/s]; hand_force: contact force on
+        fingers and palm [N]; hand_implicit: its implicit weight per axis [kg] (``eval_contact``).
+    step_in / step_out: steps taken, int. slide [m], slide_vel [m/s], hand [m], hand_vel [m/s].
     grasp_out, shake_out, nonfinite_out: labels 0/1, shape [world_count], int.
     """
     world = wp.tid()
-    step = world_step[world] + 1
-    world_step[world] = step
+    step = step_in[world] + 1
+    step_out[world] = step
     t = float(step) * dt
 
-    sv = slide_update(
-        t, finger_slide[world], finger_slide_vel[world], world_grip_force[world], finger_force[world], dt,
-        max_slide, close_time, slide_mass, drive_kp, drive_kd,
-    )
-    finger_slide[world] = sv[0]
-    finger_slide_vel[world] = sv[1]
+    # The slide's velocity change comes from the implicit contact step (kernels.contact_solve); the
+    # fingers stop hard where their inner faces meet.
+    s_vel = slide_vel_in[world] + slide_dv[world]
+    s = slide_in[world] + dt * s_vel
+    if s < 0.0:
+        s = 0.0
+        s_vel = wp.max(s_vel, 0.0)
+    limit = world_slide_limit[world]
+    if s > limit:
+        s = limit
+        s_vel = wp.min(s_vel, 0.0)
+    slide_out[world] = s
+    slide_vel_out[world] = s_vel
 
-    hand, hand_vel = hand_state(
+    target, target_vel = hand_state(
         t, world_hover_z[world], world_grasp_z[world], lift, amplitude, world_difficulty[world]
     )
-    hand_pos_out[world] = hand
+    hand, hand_vel = hand_update(
+        target, target_vel, hand_in[world], hand_vel_in[world], hand_force[world], hand_implicit[world], dt,
+        hand_mass, hand_kp, hand_kv, hand_force_limit,
+    )
+    hand_out[world] = hand
     hand_vel_out[world] = hand_vel
 
     com = wp.transform_get_translation(body_q[world])
@@ -168,50 +209,3 @@ def advance_schedule(
         if grasp_out[world] == 1 and com[2] > world_rest_z[world] + grasp_margin:
             if wp.length(com - pinch) < shake_radius:
                 shake_out[world] = 1
-
-    finger_force_next[world] = 0.0
-    body_f_next[world] = wp.spatial_vector()
-
-
-@wp.kernel
-def advance_slide_and_hand(
-    # In:
-    step: int,
-    world_hover_z: wp.array[float],
-    world_grasp_z: wp.array[float],
-    world_difficulty: wp.array[float],
-    world_grip_force: wp.array[float],
-    finger_force: wp.array[float],
-    finger_slide: wp.array[float],
-    finger_slide_vel: wp.array[float],
-    dt: float,
-    lift: float,
-    amplitude: float,
-    max_slide: float,
-    close_time: float,
-    slide_mass: float,
-    drive_kp: float,
-    drive_kd: float,
-    # Out:
-    finger_slide_out: wp.array[float],
-    finger_slide_vel_out: wp.array[float],
-    hand_pos_out: wp.array[wp.vec3],
-    hand_vel_out: wp.array[wp.vec3],
-):
-    """The slide and hand part of ``advance_schedule`` for step number ``step`` (ending at t = step dt),
-    writing new arrays instead of updating in place, so a ``wp.Tape`` can run its adjoint: the
-    differentiable short-horizon simulation (``wgripper.refine.diffsim``) allocates one set per step.
-    """
-    world = wp.tid()
-    t = float(step) * dt
-    sv = slide_update(
-        t, finger_slide[world], finger_slide_vel[world], world_grip_force[world], finger_force[world], dt,
-        max_slide, close_time, slide_mass, drive_kp, drive_kd,
-    )
-    finger_slide_out[world] = sv[0]
-    finger_slide_vel_out[world] = sv[1]
-    hand, hand_vel = hand_state(
-        t, world_hover_z[world], world_grasp_z[world], lift, amplitude, world_difficulty[world]
-    )
-    hand_pos_out[world] = hand
-    hand_vel_out[world] = hand_vel

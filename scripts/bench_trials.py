@@ -6,10 +6,15 @@ Examples:
     python scripts/bench_trials.py --preset bench --sweep 16,64,256,1024 --json
     python scripts/bench_trials.py --preset bench --dataset mugs --trials 256 --json
     python scripts/bench_trials.py --preset bench --grip-force 1.5 --trials 160 --json
+    python scripts/bench_trials.py --preset bench --trials 256 --mujoco --json
 
 Timing excludes kernel compilation and model building (a warm-up batch runs first, as in a design run
 where both happen once per process). With --processes P, P worker processes each run trials/P trials
 after a common barrier and the rate is total trials over the slowest worker's wall time.
+
+With --mujoco the same run also replays `bench` trials of the four bench objects in stock MuJoCo
+(``wgripper.validate.mujoco_ref``: 'multi' mode, --mujoco-envs trials side by side in one model, one
+thread) and reports its rate beside ours and their ratio; MuJoCo's model building is timed apart.
 """
 
 from __future__ import annotations
@@ -142,6 +147,33 @@ def bench_single(args) -> dict:
     }
 
 
+def bench_mujoco(args) -> dict:
+    """MuJoCo's throughput on `bench` trials of the four bench objects, one thread, stepping timed alone."""
+    from wgripper.config import get_preset
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.objects.datasets import load_dataset
+    from wgripper.sim.scenario import make_scenario
+    from wgripper.validate.mujoco_ref import run_mujoco_trials
+
+    objects = load_dataset("bench").objects
+    preset = get_preset("bench", **({} if args.grip_force is None else {"grip_force": args.grip_force}))
+    per_object = max(1, (args.mujoco_trials or args.trials) // len(objects))
+    scenario = make_scenario(objects, per_object, preset.trial, args.difficulty, args.seed)
+    space = DesignSpace()
+    res = run_mujoco_trials(objects, scenario, space.to_control(space.neutral), preset, envs_per_model=args.mujoco_envs)
+    n = int(res.grasp.size)
+    return {
+        "preset": "bench", "objects": [o.name for o in objects], "trials": n,
+        "envs_per_model": args.mujoco_envs, "threads": 1, "version": res.info["version"], "solver": res.info["solver"],
+        "trials_per_s": res.trials_per_s,
+        "trials_per_s_incl_setup": n / (res.wall_time + res.setup_time),
+        "wall_s": res.wall_time, "setup_s": res.setup_time,
+        "grasp": float(res.grasp.mean()), "shake": float(res.shake.mean()),
+        "per_object": {o.name: {"grasp": float(res.grasp[i].mean()), "shake": float(res.shake[i].mean())}
+                       for i, o in enumerate(objects)},
+    }
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", default="bench")
@@ -157,6 +189,9 @@ def main(argv=None) -> int:
     p.add_argument("--device", default=None, help="Warp device, e.g. cpu or cuda:0")
     p.add_argument("--sweep", default=None, help="comma-separated world counts, each in a fresh process")
     p.add_argument("--json", action="store_true", help="print one JSON object (always JSON; kept for clarity)")
+    p.add_argument("--mujoco", action="store_true", help="also measure MuJoCo on bench trials (needs mujoco)")
+    p.add_argument("--mujoco-trials", type=int, default=None, help="MuJoCo trials (default: --trials)")
+    p.add_argument("--mujoco-envs", type=int, default=16, help="MuJoCo trials per model ('multi' mode)")
     args = p.parse_args(argv)
 
     meta = {
@@ -180,6 +215,9 @@ def main(argv=None) -> int:
         print(json.dumps({**meta, "sweep": rows}, indent=2))
         return 0
     result = bench_processes(args) if args.processes > 1 else bench_single(args)
+    if args.mujoco:
+        result["mujoco"] = bench_mujoco(args)
+        result["ratio_wgripper_to_mujoco"] = result["trials_per_s"] / result["mujoco"]["trials_per_s"]
     print(json.dumps({**meta, **result}, indent=2))
     return 0
 

@@ -36,7 +36,7 @@ def cosine(a: np.ndarray, b: np.ndarray) -> float:
     return float(a @ b / (na * nb)) if na > 0 and nb > 0 else float("nan")
 
 
-def fd_gradient(ex, u: np.ndarray, objs: tuple, trials: int, d: float, seed: int, h: float) -> np.ndarray:
+def fd_gradient(ex, u: np.ndarray, objs: tuple, trials: int, d: float, seed: int, h: float, space) -> np.ndarray:
     """Central differences of the mean simulated score, all 2 n perturbed designs in one batch."""
     from wgripper.sim.executor import BatchRequest
 
@@ -49,13 +49,13 @@ def fd_gradient(ex, u: np.ndarray, objs: tuple, trials: int, d: float, seed: int
         plus.append(up)
         minus.append(dn)
         steps.append(up[i] - dn[i])
-    res = ex.evaluate(BatchRequest(np.stack(plus + minus), objs, trials, d, seed))
+    res = ex.evaluate(BatchRequest(np.stack(plus + minus), objs, trials, d, seed, space))
     s = res.score.mean(axis=(1, 2))
     return (s[:n] - s[n:]) / np.asarray(steps)
 
 
 def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: float, trials: int, d: float,
-                       seed: int, workers: int) -> dict:
+                       seed: int, workers: int, space) -> dict:
     """Slope of the simulated score along each unit direction: (f(u + t v) - f(u - t v)) / 2 t on every
     object x ``trials`` (all designs on the same trials), with a 95% interval from the paired trials."""
     from wgripper.sim.executor import BatchRequest, make_executor
@@ -67,7 +67,7 @@ def directional_slopes(objects, preset, u: np.ndarray, directions: dict, step: f
         v = directions[n] / max(np.linalg.norm(directions[n]), 1e-12)
         designs += [np.clip(u + step * v, 0, 1), np.clip(u - step * v, 0, 1)]
     with make_executor(objects, preset, workers) as ex:
-        res = ex.evaluate(BatchRequest(np.stack(designs), tuple(range(len(objects))), trials, d, seed))
+        res = ex.evaluate(BatchRequest(np.stack(designs), tuple(range(len(objects))), trials, d, seed, space))
     out = {}
     for i, n in enumerate(names):
         slope, lo, hi = normal_ci((res.score[2 * i] - res.score[2 * i + 1]) / (2 * step))
@@ -110,8 +110,8 @@ def main(argv=None) -> int:
         preset = info.protocol()
         t0 = time.perf_counter()
         with make_executor(train.objects, preset, args.workers) as ex:
-            fd_a = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 1001, args.h)
-            fd_b = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 2002, args.h)
+            fd_a = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 1001, args.h, info.space)
+            fd_b = fd_gradient(ex, u, objs, args.fd_trials, info.difficulty, 2002, args.h, info.space)
         fd_s = time.perf_counter() - t0
         fd = (fd_a + fd_b) / 2
         gen_obj = run_gen_objective(info, [model])
@@ -130,7 +130,7 @@ def main(argv=None) -> int:
         for k in range(2):
             directions[f"random{k}"] = rng.normal(size=u.size)
         slopes = directional_slopes(train.objects, preset, u, directions, args.dir_step, args.dir_trials,
-                                    info.difficulty, 3003, args.workers)
+                                    info.difficulty, 3003, args.workers, info.space)
         rows.append({
             "run": run, "dataset": info.dataset, "directional_slopes": slopes, "fd_trials_per_estimate": 2 * u.size * len(objs) * args.fd_trials,
             "fd_wall_s": fd_s, "fd_noise_floor_cosine": cosine(fd_a, fd_b),

@@ -32,7 +32,7 @@ def simulate_log(info, objects, designs: np.ndarray, names: list[str], trials: i
     from wgripper.sim.executor import BatchRequest, make_executor
 
     with make_executor(objects, preset, workers) as ex:
-        res = ex.evaluate(BatchRequest(designs, tuple(range(len(objects))), trials, info.difficulty, seed))
+        res = ex.evaluate(BatchRequest(designs, tuple(range(len(objects))), trials, info.difficulty, seed, info.space))
     sc = res.scenario
     rows = []
     for d in range(len(designs)):

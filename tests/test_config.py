@@ -24,7 +24,13 @@ def test_overrides_and_unknown_fields():
 
 
 @pytest.mark.parametrize("kw, msg", [({"mu": -1}, "mu"), ({"grip_force": float("nan")}, "grip_force"),
-                                     ({"mass_mode": "heavy"}, "mass_mode")])
+                                     ({"mass_mode": "heavy"}, "mass_mode"),
+                                     ({"close_time": 0}, "close_time must be > 0"), ({"close_time": -0.1}, "close_time"),
+                                     ({"lift_height": 0.0}, "lift_height"), ({"max_slide": float("inf")}, "max_slide"),
+                                     ({"grasp_margin": 0.0}, "grasp_margin"), ({"shake_radius": -0.01}, "shake_radius"),
+                                     ({"fit_clearance": -0.001}, "fit_clearance"),
+                                     ({"pose_offset": float("nan")}, "pose_offset"),
+                                     ({"torsion_length": -0.005}, "torsion_length")])
 def test_bad_values_name_the_field(kw, msg):
     with pytest.raises(ValueError, match=msg):
         TrialConfig(**kw)

@@ -5,38 +5,70 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 from pathlib import Path
 
 log = logging.getLogger("wgripper")
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from .config import PROTOCOL_VERSION
+
+    try:
+        v = version("wgripper")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        v = "unknown (not installed)"
+    return f"wgripper {v} (PROTOCOL v{PROTOCOL_VERSION})"
+
+
 def _parser() -> argparse.ArgumentParser:
+    from .cli_common import HelpFormatter, add_device_argument
+
+    fmt = HelpFormatter
     p = argparse.ArgumentParser(
         prog="wgripper",
         description="Design custom parallel-jaw gripper fingers: simulate, search, learn, export.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=fmt,
     )
+    p.add_argument("--version", action="version", version=_version(), help="print the version and exit")
     p.add_argument("--verbose", "-v", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True)
-    fmt = argparse.ArgumentDefaultsHelpFormatter
 
     o = sub.add_parser("objects", help="list a dataset and render it to a PNG grid", formatter_class=fmt)
     o.add_argument("--dataset", required=True, help="built-in dataset name, 'bench', or a folder of meshes")
-    o.add_argument("--count", type=int, default=None, help="only the first COUNT objects")
+    o.add_argument("--count", type=int, default=None, help="only the first COUNT objects (default: all)")
     o.add_argument("--out", default=None, help="PNG path (default: DATASET.png in the working directory)")
     o.add_argument("--seed", type=int, default=0, help="dataset seed")
 
     e = sub.add_parser("evaluate", help="success of one design on datasets (table + JSON)", formatter_class=fmt)
-    e.add_argument("--design", default="neutral", help="'neutral', a design JSON, or a run directory")
+    e.add_argument("--design", default="neutral", help="'neutral', a design JSON, or a run directory (then its "
+                   "placement, target difficulty and design space are used unless given here)")
     e.add_argument("--dataset", required=True, help="comma-separated dataset names or folders ('all' = every built-in)")
     e.add_argument("--split", default="test", choices=["train", "test", "all"], help="which objects")
-    e.add_argument("--count", type=int, default=None, help="only the first COUNT objects of each dataset")
+    e.add_argument("--count", type=int, default=None, help="only the first COUNT objects of each dataset (default: all)")
     e.add_argument("--trials", type=int, default=8, help="trials per object")
-    e.add_argument("--difficulty", type=float, default=1.0, help="shake speed d [m/s]")
-    e.add_argument("--preset", default="design", help="protocol preset")
-    e.add_argument("--seed", type=int, default=12345, help="trial seed (held-out by default)")
+    e.add_argument("--difficulty", type=float, default=None,
+                   help="shake speed d [m/s] (default: a run's target difficulty D, else 1.0)")
+    e.add_argument("--placement", default=None, choices=["com", "extent"],
+                   help="object offset from its extent (v2) or centre of mass (v1) (default: a run's, else extent)")
+    e.add_argument("--preset", default=None, help="protocol preset, design or bench (default: a run's, else design)")
+    e.add_argument("--seed", type=int, default=12345, help="trial seed; the default is one no design run uses, "
+                   "so its trials are held out")
     e.add_argument("--workers", type=int, default=1, help="worker processes (one core each)")
     e.add_argument("--out", default=None, help="JSON output path (default: evaluate.json)")
+    add_device_argument(e)
+
+    r = sub.add_parser("reevaluate", help="held-out comparison of a finished run's design with more trials",
+                       formatter_class=fmt)
+    r.add_argument("run", help="a finished design-run directory")
+    r.add_argument("--trials", type=int, required=True, help="trials per test object")
+    r.add_argument("--seed-offset", type=int, default=None, help="added to the run seed for the trials (default: "
+                   "the run's evaluation offset + TRIALS, so new trials)")
+    r.add_argument("--workers", type=int, default=None, help="worker processes (default: the run's)")
+    add_device_argument(r, default=None, note="the run's")
+    r.set_defaults(func=_cmd_reevaluate)
 
     from .export.cli import add_export_parser
     from .search.cli import add_design_parser
@@ -93,34 +125,98 @@ def _cmd_objects(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from .config import get_preset
-    from .gripper.io import load_design
+    from tqdm import tqdm
+
+    from .config import PROTOCOL_VERSION, get_preset
+    from .gripper.io import design_protocol_version, load_design
     from .objects.datasets import BUILTIN, load_dataset
-    from .sim.executor import BatchRequest, make_executor
+    from .provenance import require_current
+    from .search.design_run import CONFIG, load_run_config
+    from .sim.executor import BatchRequest, evaluate_with_progress, make_executor
     from .stats import success_table
-    from .util import write_json
+    from .util import check_device, write_json
 
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    check_device("--device", args.device)
+    todo = "evaluate a design made under this version (or the neutral fingers)"
+    run = Path(args.design) if (Path(args.design) / CONFIG).is_file() else None
+    if run is not None:
+        cfg = load_run_config(run, todo)
+        preset_name, placement, difficulty = cfg.preset, cfg.placement, cfg.curriculum.target
+    else:
+        require_current(design_protocol_version(args.design), f"design {args.design}", todo)
+        preset_name, placement, difficulty = "design", None, 1.0
     design, space = load_design(args.design)
-    preset = get_preset(args.preset)
+    preset_name = args.preset or preset_name
+    placement = args.placement or placement
+    difficulty = difficulty if args.difficulty is None else args.difficulty
+    preset = get_preset(preset_name, **({"placement": placement} if placement else {}))
     names = list(BUILTIN) if args.dataset == "all" else [n for n in args.dataset.split(",") if n]
-    table = {}
-    for name in names:
+    sets = []
+    for name in names:  # every dataset is loaded and checked before any simulation
         objs = load_dataset(name, count=args.count).subset(args.split)
         if len(objs) == 0:
             raise ValueError(f"dataset {name} has no {args.split} objects (count={args.count})")
-        with make_executor(objs.objects, preset, args.workers) as ex:
-            res = ex.evaluate(BatchRequest(design[None], tuple(range(len(objs))), args.trials, args.difficulty, args.seed))
-        row = success_table(res.score, res.grasp, res.shake)
-        row["trials_per_s"] = res.layout.world_count / max(res.wall_time, 1e-9)
-        table[name] = row
-        print(f"{name:12s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
-              f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} trials)", flush=True)
+        sets.append((name, objs))
+    table = {}
+    bar = tqdm(total=sum(len(o) for _, o in sets) * args.trials, desc="evaluate", unit="trial", dynamic_ncols=True)
+    try:
+        for name, objs in sets:
+            base = bar.n
+            bar.set_postfix(dataset=name)
+
+            def progress(done: int, total: int, base: int = base) -> None:
+                bar.n = base + done
+                bar.refresh()
+
+            t0 = time.perf_counter()
+            with make_executor(objs.objects, preset, args.workers, device=args.device) as ex:
+                req = BatchRequest(design[None], tuple(range(len(objs))), args.trials, difficulty, args.seed, space)
+                res = evaluate_with_progress(ex, req, progress)
+            row = success_table(res.score, res.grasp, res.shake)
+            row["trials_per_s"] = res.layout.world_count / max(time.perf_counter() - t0, 1e-9)
+            table[name] = row
+            bar.write(f"{name:12s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
+                      f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} trials)", file=sys.stdout)
+    finally:
+        bar.close()
     out = Path(args.out or "evaluate.json")
-    write_json(out, {"design": str(args.design), "preset": args.preset, "difficulty": args.difficulty,
-                     "split": args.split, "trials_per_object": args.trials, "seed": args.seed, "datasets": table})
+    write_json(out, {"design": str(args.design), "preset": preset.name, "placement": preset.trial.placement,
+                     "difficulty": difficulty, "split": args.split, "trials_per_object": args.trials,
+                     "seed": args.seed, "protocol_version": PROTOCOL_VERSION, "design_space": space.describe(),
+                     "datasets": table})
     print(f"wrote {out}")
+    return 0
+
+
+def _cmd_reevaluate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .search.design_run import reevaluate
+    from .util import check_device
+
+    if args.device is not None:
+        check_device("--device", args.device)
+    bar = tqdm(total=0, desc="reevaluate", unit="trial", dynamic_ncols=True)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    try:
+        res = reevaluate(args.run, args.trials, seed_offset=args.seed_offset, workers=args.workers,
+                         device=args.device, progress=progress)
+    finally:
+        bar.close()
+    m = res["method"]
+    for name in ("neutral", m):
+        row = res[name]
+        print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
+              f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
+    g = res["gain"]
+    print(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] on the same trials")
     return 0
 
 

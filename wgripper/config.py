@@ -74,6 +74,10 @@ class TrialConfig:
     its side) then often reaches past a finger's inner face, and the finger comes down on it."""
     torsion_length: float = 0.005
     """Torsional friction length [m]: each contact resists spin about its normal up to mu * this * f_n."""
+    hand_force_limit: float = 500.0
+    """Bound on the hand drive's force per axis [N] (PROTOCOL v2), so a finger landing on an object stops."""
+    palm_mass: float = 0.5
+    """Mass of the palm [kg]; the hand's moving mass is the palm plus both fingers."""
 
     def __post_init__(self) -> None:
         _check_range("grip_force", self.grip_force, 0.0, 1000.0)
@@ -87,24 +91,41 @@ class TrialConfig:
             _check_range("difficulties[i]", d, 0.0, 10.0)
         _check_range("shake_amplitude", self.shake_amplitude, 1e-4, 1.0)
         _check_range("finger_mass", self.finger_mass, 1e-3, 10.0)
+        _check_range("hand_force_limit", self.hand_force_limit, 1.0, 1e5)
+        _check_range("palm_mass", self.palm_mass, 1e-3, 100.0)
         if self.placement not in ("com", "extent"):
             raise ValueError(f"placement must be 'com' or 'extent', got {self.placement!r}")
+        # Lengths [m] and the close ramp [s] that the hand schedule divides by or moves through: > 0.
+        for name, hi in (("max_slide", 1.0), ("close_time", 10.0), ("lift_height", 1.0), ("grasp_margin", 1.0),
+                         ("shake_radius", 1.0)):
+            _check_range(name, getattr(self, name), 0.0, hi)
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("fit_clearance", "pose_offset", "torsion_length"):  # [m], zero allowed
+            _check_range(name, getattr(self, name), 0.0, 1.0)
 
 
 @dataclass(frozen=True)
 class SimConfig:
     """Numerics of the simulation: step, contact model, drive gains. Not part of the protocol."""
 
-    dt: float = 1.0e-3
-    """Integration step [s]."""
-    contact_ke: float = 3.0e3
-    """Normal stiffness of one contact point [N/m] (scaled by the point's area weight)."""
-    contact_kd: float = 2.0
-    """Normal damping of one contact point [N s/m] (scaled by the point's area weight)."""
-    contact_kt: float = 2.0e3
-    """Tangential stick stiffness of one contact point [N/m] (scaled by the point's area weight)."""
-    contact_kt_damp: float = 1.0
-    """Tangential damping of one contact point [N s/m] (scaled by the point's area weight)."""
+    dt: float = 2.0e-3
+    """Integration step [s] (MuJoCo's reference uses the same; the contact is implicit, so it is stable)."""
+    contact_stiffness: float = 1.0e5
+    """Normal stiffness k of one touching pair (object against a finger, the palm or the floor) [N/m].
+    A pair's stiffness does not grow with the number of samples touching (``kernels.finger_contact``),
+    and the implicit contact step (``kernels.contact_solve``) keeps it stable at any object mass: at
+    1e5 N/m, 15 N presses 0.15 mm deep."""
+    contact_damping_ratio: float = 0.3
+    """Normal damping c = 2 * ratio * sqrt(k * mass) [1]."""
+    friction_ratio: float = 0.3
+    """Tangential stick stiffness and damping over the normal ones [1]. At 1.0 a cylinder rolled by one
+    finger on the floor went unstable at dt = 2 ms (the stick springs' weights change every step and are
+    taken implicitly only to first order); 0.3 is stable and still sticks within 0.1 mm under 5 N."""
+    hand_kp: float = 20000.0
+    """Hand position-drive stiffness per axis [N/m] (then clamped to TrialConfig.hand_force_limit)."""
+    hand_kv: float = 219.0
+    """Hand velocity-drive gain per axis [N s/m] (about critical for the 0.6 kg hand)."""
     drive_kp: float = 4000.0
     """Finger position-drive stiffness [N/m] (the force is then clamped to F_grip)."""
     drive_kd: float = 30.0
@@ -115,15 +136,13 @@ class SimConfig:
     """Angular damping passed to Newton's integrator [1/s]."""
     surface_points: int = 128
     """Surface samples per object used for contact."""
-    max_stiffness_per_mass: float = 1500.0
-    """Cap on an object's summed point weights per kg [1/kg]: light objects with much surface (chairs)
-    get proportionally softer contact so explicit integration stays stable (1500 = the 5 cm bench cube
-    at 0.1 kg, the lightest stable case measured)."""
 
     def __post_init__(self) -> None:
         _check_range("dt", self.dt, 1e-5, 5e-3)
-        for name in ("contact_ke", "contact_kd", "contact_kt", "contact_kt_damp", "drive_kp", "drive_kd"):
+        for name in ("contact_stiffness", "drive_kp", "drive_kd", "hand_kp", "hand_kv"):
             _check_range(name, getattr(self, name), 0.0, 1e9)
+        _check_range("contact_damping_ratio", self.contact_damping_ratio, 0.0, 1.0)
+        _check_range("friction_ratio", self.friction_ratio, 0.0, 10.0)
         _check_range("finger_inertia_scale", self.finger_inertia_scale, 0.1, 100.0)
         if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
             raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")

@@ -49,3 +49,52 @@ def success_table(score: np.ndarray, grasp: np.ndarray, shake: np.ndarray) -> di
         "shake": k / n if n else float("nan"), "shake_ci": list(wilson(k, n)),
         "trials": n,
     }
+
+
+def bootstrap_over_objects(
+    values: np.ndarray,
+    resamples: int = 2000,
+    seed: int = 0,
+    level: float = 0.95,
+    nested: bool = True,
+) -> tuple:
+    """(mean, low, high): percentile bootstrap interval of the mean over objects and trials.
+
+    Objects are the unit of resampling (drawn with replacement), and with ``nested`` each drawn object's
+    trials are drawn again with replacement inside it (a two-stage bootstrap): trials of one object are
+    not independent, so an interval over pooled trials is too narrow.
+
+    Args:
+        values: per-trial values, shape [..., object_count, trial_count]; the leading axes (e.g. several
+            statistics or engines) are resampled with the same indices, so their intervals are paired.
+        resamples: bootstrap resamples (at least 2000 for a 95% interval is usual).
+        seed: seed of the resampling.
+        level: coverage of the interval, in (0, 1).
+
+    Returns:
+        (mean over all trials, low, high), floats for 2-D input, else arrays of shape values.shape[:-2].
+    """
+    x = np.asarray(values, dtype=np.float64)
+    if x.ndim < 2 or x.shape[-1] < 1 or x.shape[-2] < 1:
+        raise ValueError(f"values must have shape [..., objects, trials] with both >= 1, got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("values must be finite")
+    if not (isinstance(resamples, (int, np.integer)) and resamples >= 1):
+        raise ValueError(f"resamples must be a positive integer, got {resamples!r}")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    O, T = x.shape[-2:]
+    rng = np.random.default_rng(seed)
+    means = np.empty((resamples, *x.shape[:-2]))
+    chunk = max(1, 2_000_000 // (O * T))  # bounds the [chunk, ..., O, T] gather
+    for start in range(0, resamples, chunk):
+        n = min(chunk, resamples - start)
+        obj = rng.integers(0, O, size=(n, O))
+        trial = rng.integers(0, T, size=(n, O, T)) if nested else np.broadcast_to(np.arange(T), (n, O, T))
+        means[start:start + n] = np.moveaxis(x[..., obj[..., None], trial], -3, 0).mean(axis=(-2, -1))
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(means, [alpha, 1.0 - alpha], axis=0)
+    m = x.mean(axis=(-2, -1))
+    if x.ndim == 2:
+        return float(m), float(lo), float(hi)
+    return m, lo, hi

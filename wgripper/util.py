@@ -1,9 +1,12 @@
-"""Small shared helpers: atomic file writes, JSON, seeds."""
+"""Small shared helpers: atomic file writes, JSON, device names, a quiet Warp start-up."""
 
 from __future__ import annotations
 
+import functools
 import json
 import os
+import re
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -51,8 +54,49 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def check_device(name: str, device: str) -> None:
+    """Refuse anything but a Warp device name ('cpu', 'cuda' or 'cuda:N'), naming the option or field."""
+    if not isinstance(device, str) or not re.fullmatch(r"cpu|cuda(:\d+)?", device):
+        raise ValueError(f"{name} must be 'cpu', 'cuda' or 'cuda:N', got {device!r}")
+
+
 def quiet_warp() -> None:
-    """Silence Warp's per-module load messages (kept at warnings and above)."""
+    """Initialise Warp without its start-up noise: per-module load messages are kept at warnings and above,
+    and on a machine without an NVIDIA driver the native "Warp CUDA warning: Could not find or load the
+    NVIDIA CUDA driver" is not printed.
+
+    That warning is written by Warp's C library straight to file descriptor 2 while ``wp.init()`` looks
+    for ``libcuda`` (``native/cuda_util.cpp``); no Warp setting turns it off. So when the driver library
+    cannot be loaded here, stderr is pointed at /dev/null for the length of ``wp.init()`` only; a failed
+    initialisation still raises its Python error afterwards. Call this before anything else touches Warp
+    in a process: every entry point (CLI, scripts, worker processes, Ray actors) does. Idempotent.
+    """
     import warp as wp
 
     wp.config.log_level = 30
+    if _cuda_driver_loadable():
+        wp.init()
+        return
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            wp.init()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+@functools.cache
+def _cuda_driver_loadable() -> bool:
+    """Whether the NVIDIA driver library loads, tried by the names Warp tries (libcuda.so, libcuda.so.1)."""
+    import ctypes
+
+    for name in ("libcuda.so", "libcuda.so.1"):
+        try:
+            ctypes.CDLL(name)
+            return True
+        except OSError:
+            continue
+    return False

@@ -54,3 +54,24 @@ def test_design_files_round_trip(tmp_path):
         load_design(tmp_path / "bad.json")
     with pytest.raises(FileNotFoundError):
         load_design(tmp_path / "missing")
+
+
+def test_design_space_record_round_trips_and_refuses_another_space(tmp_path):
+    for mirrored in (False, True):
+        space = DesignSpace(mirrored=mirrored)
+        desc = space.describe()
+        assert desc == {"kind": "bernstein-heightfield", "grid": [5, 5], "mirrored": mirrored,
+                        "h_range_m": [H_MIN, H_MAX]}
+        assert DesignSpace.from_description(desc) == space
+    with pytest.raises(ValueError, match="grid"):
+        DesignSpace.from_description({**DesignSpace().describe(), "grid": [4, 4]})
+    with pytest.raises(ValueError, match="h_range_m"):
+        DesignSpace.from_description({**DesignSpace().describe(), "h_range_m": [-0.02, 0.02]})
+    # A mirrored design expands to the same fingers in the two-finger space.
+    m = DesignSpace(mirrored=True)
+    u = np.linspace(0.1, 0.9, 25)
+    np.testing.assert_array_equal(DesignSpace().to_control(m.expand(u)), m.to_control(u))
+    # Saved designs carry the record and load back into their own space.
+    save_design(tmp_path / "d.json", u, m)
+    v, space = load_design(tmp_path / "d.json")
+    assert space == m and np.allclose(v, u)

@@ -19,7 +19,7 @@ def _smooth(x):
 
 
 def reference(t, hover, grasp, lift, amp, d):
-    """PROTOCOL.md, 'One trial', written out in NumPy."""
+    """docs/protocol.md, 'One trial', written out in NumPy."""
     if t < 0.2:
         z = hover
     elif t < 0.7:

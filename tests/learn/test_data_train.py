@@ -25,6 +25,10 @@ def test_dataset_columns_and_splits(small_dataset):
     # Held-out designs never appear in the train split.
     new = set(meta["new_designs"])
     assert not any(d in new for d in data["design_id"][data["split"] == "train"])
+    from wgripper.config import PROTOCOL_VERSION
+
+    saved = json.loads((out / "meta.json").read_text())
+    assert saved["protocol_version"] == PROTOCOL_VERSION and saved["design_space"]["grid"] == [5, 5]
 
 
 def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path):
@@ -33,6 +37,10 @@ def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path):
     assert {"new_gripper", "new_object"} <= set(rep["metrics"])
     model, cfg = load_model(tmp_path / "m")
     assert cfg.hidden == 16 and (tmp_path / "m" / "curves.png").is_file()
+    from wgripper.config import PROTOCOL_VERSION
+
+    recorded = json.loads((tmp_path / "m" / "model.json").read_text())
+    assert recorded["protocol_version"] == PROTOCOL_VERSION and recorded["design_space"]["mirrored"] is False
     saved = json.loads((tmp_path / "m" / "report.json").read_text())
     assert saved["train_rows"] == rep["train_rows"]
 
@@ -94,3 +102,56 @@ def test_mirror_swaps_fingers_and_is_an_involution():
     assert f1[0].tolist() == [1, 1, 0, 0, 2]
     p2, f2 = mirror_x(p1, f1, rows)
     assert torch.equal(p2, pts) and torch.equal(f2, flags)
+
+
+def test_train_refuses_a_dataset_of_another_protocol_version(small_dataset, tmp_path):
+    import shutil
+
+    from wgripper.config import PROTOCOL_VERSION
+
+    out, _ = small_dataset
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    meta = json.loads((old / "meta.json").read_text())
+    for edit in ({**meta, "protocol_version": 1}, {k: v for k, v in meta.items() if k != "protocol_version"}):
+        (old / "meta.json").write_text(json.dumps(edit))
+        with pytest.raises(ValueError, match=f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
+            train(TrainConfig(epochs=1, hidden=8, steps=1), old, tmp_path / "m", progress=False)
+    assert not (tmp_path / "m").exists()
+
+
+def test_dataset_refuses_a_run_of_another_protocol_version(tmp_path):
+    from wgripper.config import PROTOCOL_VERSION
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.gripper.io import save_design
+    from wgripper.search.design_run import CONFIG, DesignRunConfig
+
+    run = tmp_path / "v1run"
+    run.mkdir()
+    (run / CONFIG).write_text("\n".join(ln for ln in DesignRunConfig().to_toml().splitlines()
+                                         if not ln.startswith("protocol_version")))
+    save_design(run / "best_design.json", DesignSpace().neutral, DesignSpace())
+    with pytest.raises(ValueError, match=f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
+        generate_dataset(DatasetConfig(families=("boxes",), designs=4, objects_per_family=5, workers=1),
+                         tmp_path / "d", runs=[run])
+    assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("kw, field", [({"epochs": 0}, "epochs"), ({"batch": 0}, "batch"), ({"hidden": -1}, "hidden"),
+                                       ({"steps": 0}, "steps"), ({"threads": 0}, "threads"), ({"lr": 0.0}, "lr"),
+                                       ({"lr_nodes": float("nan")}, "lr_nodes"), ({"val_fraction": 0.0}, "val_fraction"),
+                                       ({"model": "mlp"}, "model")])
+def test_train_config_refuses_bad_values_naming_the_field(kw, field):
+    with pytest.raises(ValueError, match=field):
+        TrainConfig(**kw)
+
+
+@pytest.mark.parametrize("kw, field", [({"designs": 0}, "designs"), ({"designs": 1}, "designs"),
+                                       ({"objects_per_family": 0}, "objects_per_family"),
+                                       ({"object_points": 0}, "object_points"), ({"workers": 0}, "workers"),
+                                       ({"logs_per_run": -1}, "logs_per_run"), ({"difficulties": ()}, "difficulties"),
+                                       ({"new_gripper_fraction": 0.0}, "new_gripper_fraction"),
+                                       ({"families": ()}, "families"), ({"device": "gpu"}, "device")])
+def test_dataset_config_refuses_bad_values_naming_the_field(kw, field):
+    with pytest.raises(ValueError, match=field):
+        DatasetConfig(**kw)

@@ -15,20 +15,29 @@ def short_sim(bench):
     return ShortHorizonSim(bench.objects[:2], 1, 0.0, "design", seed=5, window="lift", horizon=30)
 
 
-def test_gradient_matches_finite_differences(short_sim):
+def test_gradient_matches_finite_differences_in_every_coefficient(short_sim):
+    """The taped gradient against central differences in all 50 control heights: cosine >= 0.99 and
+    relative error <= 5% (the window's start state is held fixed, as the truncated gradient assumes)."""
     space = DesignSpace()
     rng = np.random.default_rng(1)
     u = np.clip(space.neutral + rng.normal(0, 0.05, space.size), 0.05, 0.95)
     value, grad, used = DiffSimObjective(short_sim, space).value_and_grad(u)
     assert used == short_sim.world_count and np.isfinite(value) and np.linalg.norm(grad) > 0
     c0 = space.to_control(u[None]).astype(np.float32)
-    direction = rng.normal(size=u.size)
-    direction /= np.linalg.norm(direction)
-    h = 3e-3
-    f = [short_sim.run(wp.array(space.to_control((u + s * h * direction)[None]).astype(np.float32), dtype=float),
-                       with_grad=False, prefix=c0)[0] for s in (1, -1)]
-    fd = -(f[0] - f[1]) / (2 * h)  # the objective is minus the slip
-    assert fd == pytest.approx(grad @ direction, rel=0.15, abs=1e-3 * np.linalg.norm(grad))
+    h = 1e-3
+    fd = np.zeros(space.size)
+    for i in range(space.size):
+        f = []
+        for s in (1, -1):
+            e = u.copy()
+            e[i] += s * h
+            ctrl = wp.array(space.to_control(e[None]).astype(np.float32), dtype=float)
+            f.append(short_sim.run(ctrl, with_grad=False, prefix=c0)[0])
+        fd[i] = -(f[0] - f[1]) / (2 * h)  # the objective is minus the slip
+    cosine = grad @ fd / (np.linalg.norm(grad) * np.linalg.norm(fd))
+    rel = np.linalg.norm(grad - fd) / np.linalg.norm(fd)
+    assert cosine >= 0.99, (cosine, rel)
+    assert rel <= 0.05, (cosine, rel)
 
 
 def test_autograd_function_shares_memory_and_chains(short_sim):

@@ -90,3 +90,21 @@ def test_refine_cli_through_a_gen(run_dir, tmp_path, capsys):
     assert rep["objective"] == "gen" and rep["steps"] == 2 and len(rep["history"]) == 2
     assert all(np.isfinite(h["grad_norm"]) and h["grad_norm"] > 0 for h in rep["history"])
     assert "held-out trials" in capsys.readouterr().out
+
+
+def test_refine_refuses_a_run_or_model_of_another_protocol_version(run_dir, tmp_path, capsys):
+    from wgripper.cli import main
+    from wgripper.config import PROTOCOL_VERSION
+    from wgripper.learn.train import TrainConfig, build_model, save_model
+
+    cfg = TrainConfig(hidden=8, steps=1)
+    save_model(build_model(cfg), cfg, tmp_path / "m", protocol_version=1)
+    argv = ["refine", str(run_dir), "--model", str(tmp_path / "m"), "--out", str(tmp_path / "r")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "GEN model" in err and f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}" in err
+    config = (run_dir / CONFIG).read_text()
+    (run_dir / CONFIG).write_text(config.replace(f"protocol_version = {PROTOCOL_VERSION}", "protocol_version = 1"))
+    with pytest.raises(ValueError, match=f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
+        RunInfo.from_run(run_dir)
+    assert not (tmp_path / "r").exists()

@@ -56,6 +56,51 @@ def test_refuses_to_overwrite_and_bad_resume(tmp_path):
         run_design(CFG, tmp_path / "nothing", resume=True)
 
 
+def test_resume_refuses_a_run_of_another_protocol_version(tmp_path):
+    from wgripper.config import PROTOCOL_VERSION
+
+    run = tmp_path / "r"
+    run_design(CFG, run, stop_after=1)
+    config = (run / "config.toml").read_text()
+    assert f"protocol_version = {PROTOCOL_VERSION}" in config and "[design_space]" in config
+    for text in (config.replace(f"protocol_version = {PROTOCOL_VERSION}", "protocol_version = 1"),
+                 config.replace(f"protocol_version = {PROTOCOL_VERSION}\n", "")):  # unrecorded counts as v1
+        (run / "config.toml").write_text(text)
+        with pytest.raises(ValueError, match=f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
+            run_design(CFG, run, resume=True)
+    assert _records(run)[-1]["generation"] == 1  # nothing was simulated or lost
+
+
+def test_mirrored_design_run_end_to_end(tmp_path, capsys):
+    import dataclasses
+
+    from wgripper.cli import main
+    from wgripper.config import PROTOCOL_VERSION
+
+    cfg = dataclasses.replace(CFG, search=dataclasses.replace(BUDGETS["tiny"], generations=1, mirrored=True))
+    stages = []
+    summary = run_design(cfg, tmp_path / "m", finish_fn=lambda stage, done, total: stages.append(stage))
+    assert {"final selection", "held-out evaluation", "export"} <= set(stages)
+    best = json.loads((tmp_path / "m" / "best_design.json").read_text())
+    assert len(best["design"]) == 25 and best["design_space"]["mirrored"] is True
+    assert summary["protocol_version"] == PROTOCOL_VERSION and summary["design_space"]["mirrored"] is True
+    assert summary["neutral"]["trials"] == summary["cl"]["trials"] > 0 and summary["fingers"]["checks_pass"]
+    # The CLI's reevaluate wraps design_run.reevaluate.
+    assert main(["reevaluate", str(tmp_path / "m"), "--trials", "1"]) == 0
+    again = json.loads((tmp_path / "m" / "heldout_t1.json").read_text())
+    assert again["design_space"]["mirrored"] is True and again["cl"]["trials"] == summary["test_objects"]
+    assert "paired" in capsys.readouterr().out
+    # A GEN dataset takes the mirrored run's best design and logged trials as two-finger designs.
+    from wgripper.learn.data import DatasetConfig, generate_dataset, load_columns
+
+    generate_dataset(DatasetConfig(families=("boxes",), designs=2, objects_per_family=5, workers=1, logs_per_run=4),
+                     tmp_path / "d", runs=[tmp_path / "m"])
+    data = load_columns(tmp_path / "d")
+    assert data["design"].shape[1] == 50 and (data["design_id"] == -1).sum() == 4
+    logged = data["design"][data["design_id"] == -1]
+    np.testing.assert_array_equal(logged[:, :25], logged[:, 25:])
+
+
 def test_bad_input_fails_before_simulation(tmp_path):
     with pytest.raises(ValueError, match="unknown dataset"):
         run_design(DesignRunConfig(dataset="nope", workers=1), tmp_path / "x")

@@ -1,4 +1,4 @@
-"""Initial conditions of trials (PROTOCOL.md, "One trial")."""
+"""Initial conditions of trials (docs/protocol.md, "One trial")."""
 
 import numpy as np
 import pytest

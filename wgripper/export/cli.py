@@ -6,10 +6,12 @@ import argparse
 
 
 def add_export_parser(sub) -> None:
-    e = sub.add_parser("export", help="write watertight, checked finger meshes (mm)",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    e.add_argument("source", nargs="?", default=None, help="a run directory or a design .json file")
-    e.add_argument("--design", default=None, help="'neutral' or a design file (instead of SOURCE)")
+    from ..cli_common import HelpFormatter
+
+    e = sub.add_parser("export", help="write watertight, checked finger meshes (mm)", formatter_class=HelpFormatter)
+    e.add_argument("source", nargs="?", default=None, help="a run directory or a design .json file "
+                   "(default: none; give SOURCE or --design)")
+    e.add_argument("--design", default=None, help="'neutral' or a design file, instead of SOURCE (default: none)")
     e.add_argument("--out", required=True, help="output folder")
     e.add_argument("--format", default="stl", help="comma-separated: stl, 3mf, glb, obj, ply")
     e.add_argument("--mount", default="generic-plate", help="generic-plate, franka-hand, robotiq-2f85-pad")

@@ -2,7 +2,7 @@
 
 A design vector ``u`` lives in [0, 1]^n (what CMA-ES searches). It maps to control heights ``c`` [m] of a
 5 x 5 tensor-product Bernstein (Bezier) patch per finger, and the patch is the displacement field
-h(v, w) of the finger's inner face along the closing axis, positive toward the object (PROTOCOL.md,
+h(v, w) of the finger's inner face along the closing axis, positive toward the object (docs/protocol.md,
 "Designed finger"). v is the finger-local coordinate along y (the pad's width), w along z (its height),
 both measured from the finger centre.
 
@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-# Neutral finger and gripper geometry [m] (PROTOCOL.md, "Gripper").
+# Neutral finger and gripper geometry [m] (docs/protocol.md, "Gripper").
 FINGER_THICKNESS = 0.02
 """Neutral finger extent along x [m]."""
 FINGER_WIDTH = 0.04
@@ -54,6 +54,9 @@ GRID_W = 5
 FINGERS = ("left", "right")
 """Finger order everywhere: 0 is the finger at -x (its inner face looks along +x), 1 the one at +x."""
 
+DESIGN_SPACE_KIND = "bernstein-heightfield"
+"""Name of this design space in the records of runs, datasets and models (``DesignSpace.describe``)."""
+
 
 @dataclass(frozen=True)
 class DesignSpace:
@@ -71,6 +74,36 @@ class DesignSpace:
     def neutral(self) -> np.ndarray:
         """The flat finger: every control height 0, shape [n], float64."""
         return np.full(self.size, (0.0 - H_MIN) / (H_MAX - H_MIN))
+
+    def describe(self) -> dict[str, Any]:
+        """The space as runs, GEN datasets and models record it (JSON- and TOML-ready)."""
+        return {"kind": DESIGN_SPACE_KIND, "grid": [GRID_V, GRID_W], "mirrored": self.mirrored,
+                "h_range_m": [H_MIN, H_MAX]}
+
+    @classmethod
+    def from_description(cls, desc: Any, source: str = "design space") -> DesignSpace:
+        """The space a record describes, refusing one this code does not implement (another kind, grid
+        or height range: its design vectors would mean other fingers here)."""
+        if not isinstance(desc, dict):
+            raise ValueError(f"{source}: expected a table with kind, grid, mirrored and h_range_m, got {desc!r}")
+        space = cls(mirrored=desc.get("mirrored", False))
+        if not isinstance(space.mirrored, bool):
+            raise ValueError(f"{source}: mirrored must be true or false, got {space.mirrored!r}")
+        want = space.describe()
+        for key in ("kind", "grid", "h_range_m"):
+            got = desc.get(key)
+            same = (got == want[key] if key != "h_range_m" else isinstance(got, (list, tuple)) and len(got) == 2
+                    and np.allclose(np.asarray(got, dtype=float), want[key], rtol=0, atol=1e-12))
+            if not same:
+                raise ValueError(f"{source}: {key} = {got!r}, but this wgripper implements {key} = {want[key]!r}; "
+                                 "the design vectors of another design space do not describe these fingers")
+        return space
+
+    def expand(self, u: Any) -> np.ndarray:
+        """Design vector(s) [..., n] as vectors of the two-finger space [..., 50]: a mirrored design's
+        one field is used for both fingers (the same fingers as ``to_control`` gives)."""
+        arr = self.validate(u)
+        return np.concatenate([arr, arr], axis=-1) if self.mirrored else arr
 
     def validate(self, u: Any, name: str = "design") -> np.ndarray:
         """``u`` as a float64 array [n] or [k, n], refusing NaN, out-of-bounds values and wrong lengths."""

@@ -2,44 +2,51 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
 
 def add_gen_parser(sub) -> None:
-    fmt = argparse.ArgumentDefaultsHelpFormatter
-    g = sub.add_parser("gen", help="Graph Element Network: dataset, train, eval", formatter_class=fmt)
+    from ..cli_common import HelpFormatter, add_device_argument
+
+    fmt = HelpFormatter
+    g = sub.add_parser("gen", help="Graph Element Network: dataset, train, eval, adapt", formatter_class=fmt)
     gsub = g.add_subparsers(dest="gen_command", required=True)
 
     d = gsub.add_parser("dataset", help="simulate (gripper, object) trials into a GEN dataset", formatter_class=fmt)
     d.add_argument("--out", required=True, help="dataset folder")
-    d.add_argument("--families", default="bottles,mugs,chairs", help="object datasets pooled")
-    d.add_argument("--objects-per-family", type=int, default=100)
-    d.add_argument("--designs", type=int, default=64, help="gripper designs")
-    d.add_argument("--runs", nargs="*", default=[], help="design-run folders whose best designs seed the pool")
+    d.add_argument("--families", default="bottles,mugs,chairs", help="object datasets pooled (comma-separated)")
+    d.add_argument("--objects-per-family", type=int, default=100, help="objects taken from each family (the first ones)")
+    d.add_argument("--designs", type=int, default=64, help="gripper designs in the pool")
+    d.add_argument("--runs", nargs="*", default=[], help="design-run folders whose best designs seed the pool "
+                   "(default: none)")
     d.add_argument("--logs-per-run", type=int, default=0, help="rows taken from each run's trial logs too")
-    d.add_argument("--physics", default="", help="shifted physics, e.g. 'grip_force=6,mu=0.3'")
-    d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--workers", type=int, default=2)
+    d.add_argument("--physics", default="", help="shifted physics, e.g. 'grip_force=6,mu=0.3' (default: none, "
+                   "the design preset)")
+    d.add_argument("--seed", type=int, default=0, help="seed of the design pool, the held-out designs and the trials")
+    d.add_argument("--workers", type=int, default=2, help="worker processes (one core each)")
+    add_device_argument(d)
     d.set_defaults(func=cmd_dataset)
 
     t = gsub.add_parser("train", help="train a GEN (or the DeepSets baseline)", formatter_class=fmt)
-    t.add_argument("--data", required=True)
+    t.add_argument("--data", required=True, help="dataset folder (from 'wgripper gen dataset')")
     t.add_argument("--out", required=True, help="model folder")
-    t.add_argument("--model", default="gen", choices=["gen", "deepsets"])
-    t.add_argument("--epochs", type=int, default=12)
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--model", default="gen", choices=["gen", "deepsets"], help="which model")
+    t.add_argument("--epochs", type=int, default=12, help="passes over the training rows")
+    t.add_argument("--seed", type=int, default=0, help="seed of the weights, validation split and batch order")
     t.add_argument("--resume", action="store_true", help="continue from OUT/train_state.pt")
-    t.add_argument("--no-mirror", dest="mirror", action="store_false", help="no x-mirror augmentation")
+    t.add_argument("--no-mirror", dest="mirror", action="store_false",
+                   help="train without the x-mirror augmentation (default: with it)")
     t.add_argument("--no-point-pool", dest="point_pool", action="store_false",
-                   help="GEN: read out the mesh only, without the pooled point encodings")
+                   help="GEN: read out the mesh only, without the pooled point encodings (default: with them)")
+    add_device_argument(t)
     t.set_defaults(func=cmd_train)
 
     e = gsub.add_parser("eval", help="metrics of a model on a dataset's splits, beside the base rate", formatter_class=fmt)
-    e.add_argument("--model", required=True)
-    e.add_argument("--data", required=True)
-    e.add_argument("--out", default=None, help="JSON path (default MODEL/eval.json)")
+    e.add_argument("--model", required=True, help="model folder (from 'wgripper gen train' or 'gen adapt')")
+    e.add_argument("--data", required=True, help="dataset folder")
+    e.add_argument("--out", default=None, help="JSON path (default: MODEL/eval.json)")
+    add_device_argument(e)
     e.set_defaults(func=cmd_eval)
 
     a = gsub.add_parser("adapt", help="adapt a GEN to real trials: node positions, then optionally the decoder",
@@ -51,7 +58,8 @@ def add_gen_parser(sub) -> None:
     a.add_argument("--lr", type=float, default=1e-3, help="node-position learning rate")
     a.add_argument("--decoder-steps", type=int, default=0, help="then decoder-only steps (0 = nodes only)")
     a.add_argument("--holdout", type=float, default=0.25, help="share of log rows kept to report before/after")
-    a.add_argument("--seed", type=int, default=0)
+    a.add_argument("--seed", type=int, default=0, help="seed of the hold-out split and the batches")
+    add_device_argument(a)
     a.set_defaults(func=cmd_adapt)
 
 
@@ -78,7 +86,7 @@ def cmd_dataset(args) -> int:
     get_preset("design", **dict(physics))  # validate before simulating
     cfg = DatasetConfig(families=tuple(f for f in args.families.split(",") if f), designs=args.designs,
                         objects_per_family=args.objects_per_family, seed=args.seed, overrides=physics,
-                        logs_per_run=args.logs_per_run, workers=args.workers)
+                        logs_per_run=args.logs_per_run, workers=args.workers, device=args.device)
     bar = tqdm(total=1, desc="simulating", unit="trial")
 
     def progress(done, total):
@@ -98,20 +106,21 @@ def cmd_train(args) -> int:
 
     cfg = TrainConfig(model=args.model, epochs=args.epochs, seed=args.seed, mirror=args.mirror,
                       point_pool=args.point_pool)
-    rep = train(cfg, args.data, args.out, resume=args.resume)
+    rep = train(cfg, args.data, args.out, resume=args.resume, device=args.device)
     _print_metrics(rep["metrics"])
     print(f"trained on {rep['train_rows']} trials in {rep['wall_s']:.0f} s; model in {args.out}")
     return 0
 
 
 def cmd_eval(args) -> int:
-    from ..util import write_json
+    from ..util import check_device, write_json
     from .data import load_columns
     from .train import Batches, base_rate_report, evaluate, load_model, split_indices
 
-    model, cfg = load_model(args.model)
+    check_device("--device", args.device)
+    model, cfg = load_model(args.model, args.device)
     data = load_columns(args.data)
-    batches = Batches(data)
+    batches = Batches(data).to(args.device)
     splits = split_indices(data, cfg.val_fraction, cfg.seed)
     rep = {"model": evaluate(model, batches, splits), "base_rate": base_rate_report(batches, splits)}
     _print_metrics(rep["model"])
@@ -125,7 +134,7 @@ def cmd_adapt(args) -> int:
     from .real import adapt
 
     rep = adapt(args.model, args.real, args.out, steps=args.steps, lr=args.lr, decoder_steps=args.decoder_steps,
-                holdout=args.holdout, seed=args.seed)
+                holdout=args.holdout, seed=args.seed, device=args.device)
     for when in ("before", "after"):
         print(when)
         _print_metrics(rep[when])

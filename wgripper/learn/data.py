@@ -9,7 +9,9 @@ A dataset is one ``.npz`` of columns (one row a trial) plus ``meta.json``:
     grasp, shake [N] bool        labels
     split [N] str                'train', 'new_gripper', 'new_object' or 'new_both'
 The finger points are not stored: they are recomputed from ``design`` by the differentiable Warp path,
-so the model sees the same function of the design that refinement differentiates.
+so the model sees the same function of the design that refinement differentiates. Designs are always
+vectors of the two-finger space (50 values): a mirrored run's designs are expanded to both fingers.
+``meta.json`` records the protocol version and the design space (``wgripper.provenance``).
 """
 
 from __future__ import annotations
@@ -22,11 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import get_preset
+from .. import provenance
+from ..config import check_positive_int, get_preset
 from ..gripper.design import DesignSpace
 from ..objects.datasets import load_dataset
 from ..sim.executor import BatchRequest, make_executor
-from ..util import atomic_write_bytes, write_json
+from ..util import atomic_write_bytes, check_device, write_json
 from .points import object_cloud, posed_cloud
 
 log = logging.getLogger(__name__)
@@ -62,6 +65,33 @@ class DatasetConfig:
     pool: CMA-ES populations, already simulated. They are training objects of the run's dataset, so they
     join 'train' (or 'new_gripper' for the held-out share of their designs)."""
     workers: int = 2
+    """Worker processes for the simulation (one core each)."""
+    device: str = "cpu"
+    """Warp device the trials run on: 'cpu', 'cuda' or 'cuda:N'."""
+
+    def __post_init__(self) -> None:
+        if not self.families or not all(isinstance(f, str) and f for f in self.families):
+            raise ValueError(f"families must name at least one object dataset, got {self.families!r}")
+        if not isinstance(self.designs, int) or self.designs < 2:
+            raise ValueError(f"designs must be an integer >= 2 (neutral plus at least one held-out design), "
+                             f"got {self.designs!r}")
+        for name in ("object_points", "objects_per_family", "workers"):
+            check_positive_int(name, getattr(self, name))
+        if not isinstance(self.logs_per_run, int) or self.logs_per_run < 0:
+            raise ValueError(f"logs_per_run must be a non-negative integer, got {self.logs_per_run!r}")
+        f = self.new_gripper_fraction
+        if not (isinstance(f, (int, float)) and 0.0 < f < 1.0):
+            raise ValueError(f"new_gripper_fraction must be in (0, 1), got {f!r}")
+        if not self.difficulties:
+            raise ValueError("difficulties must hold at least one shake speed [m/s]")
+        for d in self.difficulties:
+            if not (isinstance(d, (int, float)) and 0.0 <= d <= 10.0):
+                raise ValueError(f"difficulties must lie in [0, 10] m/s, got {d!r}")
+        for i in self.design_list:
+            if not isinstance(i, int) or not 0 <= i < self.designs:
+                raise ValueError(f"design_list entries must be design indices in [0, {self.designs}), got {i!r}")
+        get_preset(self.preset, **dict(self.overrides))  # an unknown preset or physics field fails here
+        check_device("device", self.device)
 
 
 def _design_pool(cfg: DatasetConfig, space: DesignSpace, run_designs: list[np.ndarray]) -> np.ndarray:
@@ -89,7 +119,14 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
 
     out = Path(out)
     space = DesignSpace()
-    run_designs = [load_design(r)[0] for r in runs]
+    for r in runs:
+        provenance.require_current(provenance.run_version(r), f"the design run {r}",
+                                   "a dataset mixes no versions: leave that run out, or make the dataset "
+                                   "with the wgripper release of that version")
+    run_designs = []
+    for r in runs:
+        u, run_space = load_design(r)
+        run_designs.append(run_space.expand(u))
     designs = _design_pool(cfg, space, run_designs)
     objects, obj_split, obj_family = [], [], []
     for fam in cfg.families:
@@ -108,7 +145,7 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     chunks = [chosen[c::L] for c in range(L)]
     total = len(chosen) * len(objects)
     done = 0
-    with make_executor(objects, preset, cfg.workers) as ex:
+    with make_executor(objects, preset, cfg.workers, device=cfg.device) as ex:
         for c, design_ids in enumerate(chunks):
             for level, d in enumerate(cfg.difficulties):
                 obj_ids = [o for o in range(len(objects)) if (o + c + level) % L == 0]
@@ -143,6 +180,7 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     arrays["difficulty"] = arrays["difficulty"].astype(np.float32)
     write_columns(out / DATA_FILE, arrays)
     meta = {
+        **provenance.record(space),
         "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.__dict__.items()},
         "physics": dict(cfg.overrides),
         "objects": [o.name for o in objects], "object_family": obj_family, "object_split": obj_split,
@@ -188,7 +226,10 @@ def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: flo
                                              "grasp", "shake", "split")}
     cache: dict = {}
     exclude = set(exclude)
+    from ..gripper.io import load_design
+
     for r in runs:
+        run_space = load_design(r)[1]  # the logs hold the run's own design vectors
         files = sorted((Path(r) / "trials").glob("gen_*.npz"))
         if not files:
             raise FileNotFoundError(f"run {r}: no trial logs under {Path(r) / 'trials'}")
@@ -201,7 +242,7 @@ def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: flo
         take = rng.choice(keep, min(per_run, len(keep)), replace=False)
         objs = resolve_objects(log_cols["object_name"][take], cache)
         for i, obj in zip(take, objs):
-            u = log_cols["design"][i].astype(np.float32)
+            u = run_space.expand(log_cols["design"][i]).astype(np.float32)
             h = int.from_bytes(hashlib.sha256(u.tobytes()).digest()[:4], "little") / 2**32
             cols["design"].append(u)
             cols["design_id"].append(-1)
@@ -239,5 +280,18 @@ def load_columns(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def read_meta(path: str | Path) -> dict:
+    """A dataset's meta.json (``path`` is the dataset folder or its .npz file)."""
     path = Path(path)
-    return json.loads((path / META_FILE if path.is_dir() else path.parent / META_FILE).read_text())
+    file = path / META_FILE if path.is_dir() else path.parent / META_FILE
+    if not file.is_file():
+        raise FileNotFoundError(f"GEN dataset {path}: no {META_FILE} (make datasets with 'wgripper gen dataset')")
+    return json.loads(file.read_text())
+
+
+def dataset_version(path: str | Path) -> int:
+    """The protocol version a dataset was simulated under (1 if its meta.json records none or is missing)."""
+    path = Path(path)
+    file = path / META_FILE if path.is_dir() else path.parent / META_FILE
+    if not file.is_file():
+        return provenance.UNRECORDED_VERSION
+    return provenance.version_of(json.loads(file.read_text()), str(file))

@@ -2,10 +2,10 @@
 
 GEN: a grid of nodes over the grasp region. Input points (fingers and object, with a body flag) are
 encoded by an MLP and written onto the nodes by attention, soft nearest neighbours
-``softmax_nodes(-exp(s) * |x - p|^2)`` with a learnable log-sharpness s (notes/GEN.md); message passing
-runs over the grid edges with residual updates and LayerNorm; the node states are read by the same
-attention at query points around the pinch centre and an MLP (with the difficulty d) gives the logits
-of grasp and shake. Node positions are an ``nn.Parameter`` of their own (``node_pos``), so they can be
+``softmax_nodes(-exp(s) * |x - p|^2)`` with a learnable log-sharpness s (docs/gen.md, "How the
+original GEN works"); message passing runs over the grid edges with residual updates and LayerNorm;
+the node states are read by the same attention at query points around the pinch centre and an MLP
+(with the difficulty d) gives the logits of grasp and shake. Node positions are an ``nn.Parameter`` of their own (``node_pos``), so they can be
 adapted while every weight stays frozen.
 """
 

@@ -36,8 +36,9 @@ class FingerPoints(torch.autograd.Function):
     @staticmethod
     def forward(ctx, control: torch.Tensor, pad_vw: torch.Tensor) -> torch.Tensor:
         from ..kernels import finger_points
+        from ..util import quiet_warp
 
-        wp.init()  # idempotent; device_from_torch needs the runtime
+        quiet_warp()  # idempotent; device_from_torch needs the runtime
         device = wp.device_from_torch(control.device)
         ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32, requires_grad=True)
         ctx.pad = wp.from_torch(pad_vw.float().contiguous(), dtype=wp.vec2)

@@ -68,7 +68,8 @@ def read_real_log(path: str | Path, object_points: int = 128) -> dict[str, np.nd
         if spec not in designs:
             target = spec if spec == "neutral" or Path(spec).is_absolute() else str(path.parent / spec)
             try:
-                designs[spec] = load_design(target)[0]
+                u, space = load_design(target)
+                designs[spec] = space.expand(u)  # the model reads designs of the two-finger space
             except (FileNotFoundError, ValueError) as exc:
                 raise LogError(f"{where}: design {spec!r}: {exc}") from None
         num = {}
@@ -114,22 +115,27 @@ def read_real_log(path: str | Path, object_points: int = 128) -> dict[str, np.nd
 
 
 def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int = 100, lr: float = 1e-3,
-          decoder_steps: int = 0, decoder_lr: float = 3e-4, holdout: float = 0.25, seed: int = 0) -> dict:
+          decoder_steps: int = 0, decoder_lr: float = 3e-4, holdout: float = 0.25, seed: int = 0,
+          device: str = "cpu") -> dict:
     """Adapt a GEN to a real log: node positions only (weights frozen), then optionally the decoder.
 
     A ``holdout`` share of the log's rows is kept out of adaptation and reports accuracy before and after.
-    Writes OUT as a model folder (model.pt, model.json) plus adapt.json.
+    Writes OUT as a model folder (model.pt, model.json, keeping the source model's protocol version)
+    plus adapt.json. ``device`` is the torch device of the model and the rows.
     """
     import torch
 
     from ..util import write_json
-    from .train import Batches, adapt_nodes, evaluate, load_model, save_model
+    from ..util import check_device
+    from .train import Batches, adapt_nodes, evaluate, load_model, model_version, save_model
 
     if not 0.0 <= holdout < 1.0:
         raise ValueError(f"holdout must be in [0, 1), got {holdout!r}")
-    model, cfg = load_model(model_dir)
+    check_device("device", device)
+    model, cfg = load_model(model_dir, device)
+    version = model_version(model_dir)
     data = read_real_log(log, object_points=128)
-    batches = Batches(data)
+    batches = Batches(data).to(device)
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(data["grasp"]))
     n_hold = int(round(holdout * len(order)))
@@ -146,7 +152,7 @@ def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int
     after = evaluate(model, batches, splits)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    save_model(model, cfg, out)
+    save_model(model, cfg, out, protocol_version=version)
     report = {"model": str(model_dir), "log": str(log), "rows": int(len(order)), "adapt_rows": int(len(fit)),
               "holdout_rows": int(len(hold)), "steps": steps, "decoder_steps": decoder_steps,
               "node_shift_m": float(torch.linalg.norm(model.node_pos.detach() - nodes_before, dim=1).mean()),

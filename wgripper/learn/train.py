@@ -1,7 +1,8 @@
-"""Training, evaluation and node-position adaptation of the grasp-success models.
+"""Training, evaluation and node-position adaptation of the grasp-success models (docs/gen.md).
 
 Model directory: ``model.pt`` (a state dict, loaded with ``weights_only=True``), ``model.json`` (the
-architecture), ``report.json`` (metrics per split beside the baselines) and ``curves.png``.
+architecture, with the protocol version and design space of its training data), ``report.json``
+(metrics per split beside the baselines) and ``curves.png``.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .. import provenance
+from ..config import PROTOCOL_VERSION, check_positive_int
 from ..gripper.design import DesignSpace
-from ..util import atomic_write_bytes, write_json
-from .data import load_columns
+from ..util import atomic_write_bytes, check_device, write_json
+from .data import dataset_version, load_columns
 from .gen import MODELS
 from .points import FLAG_LEFT, FLAG_OBJECT, FLAG_RIGHT, finger_cloud, finger_flags, pad_samples
 
@@ -29,24 +32,45 @@ SPLITS = ("train", "val", "new_gripper", "new_object")
 
 @dataclass(frozen=True)
 class TrainConfig:
+    """How a grasp-success model is trained (docs/gen.md, "Model")."""
+
     model: str = "gen"
     """'gen' or 'deepsets'."""
     epochs: int = 12
+    """Passes over the training rows."""
     batch: int = 64
+    """Rows per optimiser step."""
     lr: float = 1e-3
     """Adam learning rate of the weights (GEN: 3e-3 in the original; lower is steadier here)."""
     lr_nodes: float = 3e-4
-    """Adam learning rate of the node positions (notes/GEN.md)."""
+    """Adam learning rate of the node positions (the original GEN's, docs/gen.md)."""
     hidden: int = 64
+    """Width of every hidden layer and of the node states."""
     steps: int = 4
+    """GEN: message-passing rounds over the node grid."""
     val_fraction: float = 0.1
+    """Share of the 'train' rows held out to pick the epoch."""
     mirror: bool = True
     """Augment: each training batch mirrors a random half of its rows in x with the fingers' flags
     swapped. The protocol is symmetric under that mirror (fingers close along x from both sides)."""
     point_pool: bool = True
     """GEN: also read out the mean and max of the point encodings over all points (see GEN)."""
     seed: int = 0
+    """Seed of the weights, the validation split and the batch order."""
     threads: int = 2
+    """torch CPU threads."""
+
+    def __post_init__(self) -> None:
+        if self.model not in MODELS:
+            raise ValueError(f"model must be one of {sorted(MODELS)}, got {self.model!r}")
+        for name in ("epochs", "batch", "hidden", "steps", "threads"):
+            check_positive_int(name, getattr(self, name))
+        for name in ("lr", "lr_nodes"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if not (isinstance(self.val_fraction, (int, float)) and 0.0 < self.val_fraction < 1.0):
+            raise ValueError(f"val_fraction must be in (0, 1), got {self.val_fraction!r}")
 
 
 class Batches:
@@ -64,7 +88,14 @@ class Batches:
         S2, M = self.fingers.shape[1], self.objects.shape[1]
         self.flags = torch.tensor(np.concatenate([finger_flags(S2 // 2), np.full(M, FLAG_OBJECT)]), dtype=torch.long)
 
+    def to(self, device: str | torch.device) -> Batches:
+        """The tensors moved to ``device`` (in place; returns self)."""
+        for name in ("pad", "design_index", "fingers", "objects", "d", "y", "flags"):
+            setattr(self, name, getattr(self, name).to(device))
+        return self
+
     def get(self, idx: torch.Tensor):
+        idx = torch.as_tensor(idx, device=self.y.device)
         pts = torch.cat([self.fingers[self.design_index[idx]], self.objects[idx]], 1)
         return pts, self.flags.expand(len(idx), -1), self.d[idx], self.y[idx]
 
@@ -97,7 +128,7 @@ def predict(model, batches: Batches, idx: np.ndarray, batch: int = 256) -> np.nd
     with torch.no_grad():
         for s in range(0, len(idx), batch):
             pts, fl, d, _ = batches.get(torch.as_tensor(idx[s:s + batch]))
-            out.append(torch.sigmoid(model(pts, fl, d)))
+            out.append(torch.sigmoid(model(pts, fl, d)).cpu())
     return torch.cat(out).numpy() if out else np.zeros((0, 2))
 
 
@@ -132,19 +163,19 @@ def evaluate(model, batches: Batches, splits: dict[str, np.ndarray]) -> dict:
         if len(idx) == 0:
             continue
         p = predict(model, batches, idx)
-        y = batches.y[idx].numpy()
+        y = batches.y[idx].cpu().numpy()
         out[name] = {"grasp": metrics(y[:, 0], p[:, 0]), "shake": metrics(y[:, 1], p[:, 1])}
     return out
 
 
 def base_rate_report(batches: Batches, splits: dict[str, np.ndarray]) -> dict:
     """The base-rate baseline: predict the training split's positive rate for everyone."""
-    rate = batches.y[splits["train"]].mean(0).numpy()
+    rate = batches.y[splits["train"]].mean(0).cpu().numpy()
     out = {}
     for name, idx in splits.items():
         if len(idx) == 0:
             continue
-        y = batches.y[idx].numpy()
+        y = batches.y[idx].cpu().numpy()
         out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j])) for j, k in enumerate(("grasp", "shake"))}
     return out
 
@@ -162,22 +193,27 @@ TRAIN_STATE = "train_state.pt"
 
 
 def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: bool = True, resume: bool = False,
-          stop_after: int | None = None) -> dict:
+          stop_after: int | None = None, device: str = "cpu") -> dict:
     """Train one model on a dataset; keeps the epoch with the best validation loss; writes the model dir.
 
     After every epoch OUT/train_state.pt holds everything needed to continue (weights, optimiser,
     schedule, data order, history); ``resume=True`` continues from it exactly. ``stop_after`` ends the
-    call after that many epochs in total (a test's stand-in for a killed run).
+    call after that many epochs in total (a test's stand-in for a killed run). ``device`` is the torch
+    device of the model and the batches. A dataset of another protocol version is refused.
     """
     from tqdm import tqdm
 
+    check_device("device", device)
+    provenance.require_current(dataset_version(data_dir), f"the GEN dataset {data_dir}",
+                               "labels of two protocol versions do not mix; make the dataset again with "
+                               "'wgripper gen dataset'")
     torch.set_num_threads(cfg.threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = load_columns(data_dir)
-    batches = Batches(data)
+    batches = Batches(data).to(device)
     splits = split_indices(data, cfg.val_fraction, cfg.seed)
-    model = build_model(cfg)
+    model = build_model(cfg).to(device)
     node_params = [model.node_pos] if hasattr(model, "node_pos") else []
     other = [p for p in model.parameters() if all(p is not q for q in node_params)]
     groups = [{"params": other, "lr": cfg.lr}] + ([{"params": node_params, "lr": cfg.lr_nodes}] if node_params else [])
@@ -193,7 +229,9 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
     if resume:
         if not (out / TRAIN_STATE).is_file():
             raise FileNotFoundError(f"{out}: no {TRAIN_STATE} to resume from")
-        st = torch.load(out / TRAIN_STATE, weights_only=True)
+        st = torch.load(out / TRAIN_STATE, weights_only=True, map_location=device)
+        provenance.require_current(provenance.version_of(st, str(out / TRAIN_STATE)), f"the training in {out}",
+                                   "start a new training with another --out")
         if st["config"] != asdict(cfg):
             raise ValueError(f"{out}: the saved training used another config {st['config']}; not resuming")
         model.load_state_dict(st["model"])
@@ -212,7 +250,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         for s in range(0, len(order), cfg.batch):
             pts, fl, d, y = batches.get(torch.as_tensor(order[s:s + cfg.batch]))
             if cfg.mirror:
-                pts, fl = mirror_x(pts, fl, torch.as_tensor(rng.random(len(y)) < 0.5))
+                pts, fl = mirror_x(pts, fl, torch.as_tensor(rng.random(len(y)) < 0.5, device=pts.device))
             loss = lossf(model(pts, fl, d), y)
             opt.zero_grad()
             loss.backward()
@@ -234,7 +272,8 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         _save_state(out / TRAIN_STATE, {"epoch": epoch + 1, "model": model.state_dict(), "opt": opt.state_dict(),
                                         "sched": sched.state_dict(), "rng": rng.bit_generator.state,
                                         "history": history, "best": best, "best_state": best_state,
-                                        "config": asdict(cfg)})
+                                        "config": asdict(cfg), "protocol_version": PROTOCOL_VERSION,
+                                        "design_space": DesignSpace().describe()})
     if end < cfg.epochs:
         return {"config": asdict(cfg), "stopped_after": end, "history": history}
     model.load_state_dict(best_state)
@@ -255,22 +294,36 @@ def _save_state(path: Path, state: dict) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def save_model(model, cfg: TrainConfig, out: Path) -> None:
+def save_model(model, cfg: TrainConfig, out: Path, protocol_version: int = PROTOCOL_VERSION) -> None:
+    """model.pt (state dict) and model.json (the TrainConfig, the protocol version of the training data
+    and the design space the model reads designs in)."""
     _save_state(out / "model.pt", model.state_dict())
-    write_json(out / "model.json", asdict(cfg))
+    write_json(out / "model.json", {**asdict(cfg), "protocol_version": protocol_version,
+                                    "design_space": DesignSpace().describe()})
 
 
-def load_model(model_dir: str | Path):
-    """(model, config) from a model directory; the weights are loaded with weights_only=True."""
+def model_version(model_dir: str | Path) -> int:
+    """The protocol version of a model's training data (1 for models that record none)."""
+    file = Path(model_dir) / "model.json"
+    if not file.is_file():
+        raise FileNotFoundError(f"{model_dir}: no model.json (train one with 'wgripper gen train')")
+    return provenance.version_of(json.loads(file.read_text()), str(file))
+
+
+def load_model(model_dir: str | Path, device: str = "cpu"):
+    """(model, config) from a model directory, on ``device``; the weights are loaded with weights_only=True."""
     model_dir = Path(model_dir)
     if not (model_dir / "model.pt").is_file():
         raise FileNotFoundError(f"{model_dir}: no model.pt (train one with 'wgripper gen train')")
     raw = json.loads((model_dir / "model.json").read_text())
+    raw.pop("protocol_version", None)
+    if "design_space" in raw:
+        DesignSpace.from_description(raw.pop("design_space"), f"{model_dir / 'model.json'}: design_space")
     raw.setdefault("point_pool", False)  # models saved before the option existed
     cfg = TrainConfig(**raw)
     model = build_model(cfg)
-    model.load_state_dict(torch.load(model_dir / "model.pt", weights_only=True))
-    return model, cfg
+    model.load_state_dict(torch.load(model_dir / "model.pt", weights_only=True, map_location="cpu"))
+    return model.to(device), cfg
 
 
 def fit_some(model, params: list, batches: Batches, idx: np.ndarray, steps: int, lr: float, seed: int = 0,
@@ -310,8 +363,8 @@ def adapt_nodes(model, batches: Batches, idx: np.ndarray, steps: int = 100, lr: 
         raise ValueError("only a GEN has node positions to adapt")
     from .gen import REGION
 
-    lo = torch.tensor([r[0] for r in REGION])
-    hi = torch.tensor([r[1] for r in REGION])
+    lo = torch.tensor([r[0] for r in REGION], device=model.node_pos.device)
+    hi = torch.tensor([r[1] for r in REGION], device=model.node_pos.device)
 
     def clamp():  # stay in the domain
         model.node_pos.copy_(torch.max(torch.min(model.node_pos, hi), lo))

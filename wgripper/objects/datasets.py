@@ -14,6 +14,7 @@ import logging
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,6 @@ DATASET_SIZE = 100
 MAX_COUNT = 1000
 BUILTIN = ("boxes", "xboxes", "bottles", "fruits", "mugs", "chairs", "adversarial")
 BENCH = "bench"
-_ASSETS = Path(__file__).resolve().parents[2] / "assets"
 
 
 @dataclass
@@ -297,13 +297,23 @@ def load_dataset(
     return ObjectSet(name, objects, split)
 
 
+BENCH_HULL = "bench_hull.obj"
+"""The convex hull of the `bench` preset, shipped as package data (``assets/``, installed as ``wgripper.assets``)."""
+
+
+def _load_asset_mesh(name: str) -> trimesh.Trimesh:
+    """A mesh shipped in ``assets/`` (``wgripper.assets``), read through importlib.resources (works from a wheel)."""
+    with resources.as_file(resources.files("wgripper.assets") / name) as path:
+        return load_mesh(path)
+
+
 def bench_objects(surface_points: int = 128) -> ObjectSet:
-    """The four `bench` objects of PROTOCOL.md, not rescaled: cube, upright cylinder, sphere, shipped hull."""
+    """The four `bench` objects of docs/protocol.md, not rescaled: cube, upright cylinder, sphere, shipped hull."""
     meshes = [
         ("bench/cube", trimesh.creation.box((0.05, 0.05, 0.05)), "as_given"),
         ("bench/cylinder", trimesh.creation.cylinder(radius=0.025, height=0.08, sections=48), "as_given"),
         ("bench/sphere", trimesh.creation.icosphere(subdivisions=3, radius=0.03), "as_given"),
-        ("bench/hull", load_mesh(_ASSETS / "bench_hull.obj"), "most_stable"),
+        ("bench/hull", _load_asset_mesh(BENCH_HULL), "most_stable"),
     ]
     objects = [
         prepare(m, name, 1000 + i, normalise=False, pose_mode=mode, surface_points=surface_points)
@@ -336,7 +346,7 @@ def load_folder(
     return ObjectSet(path.name, objects, split)
 
 
-_FIELDS = ("vertices", "faces", "inertia_per_mass", "points", "point_weight", "poses", "pose_prob")
+_FIELDS = ("vertices", "faces", "inertia_per_mass", "points", "point_weight", "point_normal", "poses", "pose_prob")
 
 
 def _write_cache(file: Path, objects: list[PreparedObject]) -> None:

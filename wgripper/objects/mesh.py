@@ -42,6 +42,10 @@ class PreparedObject:
     """Surface samples for contact [m], shape [P, 3], float32."""
     point_weight: np.ndarray
     """Area of surface per sample divided by 1 cm^2 [1], shape [P], float32."""
+    point_normal: np.ndarray
+    """Outward unit normal of the face each sample lies on, shape [P, 3], float32; zero for samples on a
+    sharp feature (hull vertices, sharp edges), whose contact normal is the finger's (docs/protocol.md,
+    "Contact": a flat object face is pushed along its own normal, an edge or corner along the finger's)."""
     poses: np.ndarray
     """Resting rotations (object frame to world), shape [K, 3, 3], float64."""
     pose_prob: np.ndarray
@@ -137,17 +141,7 @@ def prepare(
     inertia_per_mass = np.asarray(solid_c.moment_inertia, dtype=np.float64) / solid_c.mass
     mass = float(np.clip(density * volume, *mass_range))
 
-    points, _ = trimesh.sample.sample_surface_even(mesh, surface_points, seed=seed)
-    if len(points) < surface_points // 2:
-        points, _ = trimesh.sample.sample_surface(mesh, surface_points, seed=seed)
-    # Add the hull's extreme vertices so floor support and sharp corners are always represented.
-    hull_v = mesh.convex_hull.vertices
-    if len(hull_v) > 32:
-        idx = np.random.default_rng(seed + 1).choice(len(hull_v), 32, replace=False)
-        hull_v = hull_v[idx]
-    points = np.concatenate([points, hull_v])
-    weight = np.full(len(points), mesh.area / len(points) / 1e-4)
-
+    points, normals, weight = surface_samples(mesh, surface_points, seed)
     if pose_mode == "as_given":
         poses, probs = np.eye(3)[None], np.ones(1)
     elif pose_mode in ("stable", "most_stable"):
@@ -165,10 +159,68 @@ def prepare(
         inertia_per_mass=inertia_per_mass,
         points=points.astype(np.float32),
         point_weight=weight.astype(np.float32),
+        point_normal=normals.astype(np.float32),
         poses=poses,
         pose_prob=probs,
         watertight=bool(mesh.is_watertight),
     )
+
+
+SHARP_EDGE_ANGLE = np.radians(30.0)
+"""Edges whose faces meet at more than this angle are sharp features: sampled along their length."""
+EDGE_SAMPLE_SPACING = 0.005
+"""Spacing of samples along sharp edges [m]."""
+MAX_FEATURE_POINTS = 96
+"""Cap on sharp-edge samples per object (their spacing widens to fit)."""
+MAX_HULL_POINTS = 32
+"""Cap on hull-vertex samples per object."""
+
+
+def surface_samples(mesh: trimesh.Trimesh, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Contact samples of a mesh: (points [P, 3] m, normals [P, 3], area weights [P] per cm^2).
+
+    ``count`` even samples on the faces carry their face's outward normal; samples along sharp edges
+    (dihedral angle over 30 degrees, every 5 mm) and the hull's vertices carry a zero normal, marking a
+    feature whose contact normal is the touching finger's. Face samples share the mesh area; a feature
+    sample weighs as much as a face sample.
+    """
+    points, faces = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
+    if len(points) < count // 2:
+        points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    normals = np.asarray(mesh.face_normals)[faces]
+    features = [_sharp_edge_samples(mesh)]
+    hull_v = np.asarray(mesh.convex_hull.vertices)
+    if len(hull_v) > MAX_HULL_POINTS:
+        hull_v = hull_v[np.random.default_rng(seed + 1).choice(len(hull_v), MAX_HULL_POINTS, replace=False)]
+    features.append(hull_v)
+    feature = np.concatenate(features)
+    weight = np.full(len(points) + len(feature), mesh.area / max(1, len(points)) / 1e-4)
+    return (
+        np.concatenate([points, feature]),
+        np.concatenate([normals, np.zeros_like(feature)]),
+        weight,
+    )
+
+
+def _sharp_edge_samples(mesh: trimesh.Trimesh) -> np.ndarray:
+    """Points along the mesh's sharp edges [m], shape [E, 3] (evenly over their total length)."""
+    try:
+        angles = np.asarray(mesh.face_adjacency_angles)
+        edges = np.asarray(mesh.face_adjacency_edges)[angles > SHARP_EDGE_ANGLE]
+    except Exception:  # meshes trimesh cannot build adjacency for have no edge features
+        return np.zeros((0, 3))
+    if len(edges) == 0:
+        return np.zeros((0, 3))
+    a, b = mesh.vertices[edges[:, 0]], mesh.vertices[edges[:, 1]]
+    length = np.linalg.norm(b - a, axis=1)
+    total = float(length.sum())
+    n = int(min(MAX_FEATURE_POINTS, max(1, total // EDGE_SAMPLE_SPACING)))
+    # n points at equal arc length over the concatenated edges, each at the middle of its interval.
+    s = (np.arange(n) + 0.5) * total / n
+    ends = np.cumsum(length)
+    k = np.minimum(np.searchsorted(ends, s), len(edges) - 1)
+    t = np.clip((s - (ends[k] - length[k])) / np.maximum(length[k], 1e-12), 0.0, 1.0)
+    return a[k] + (b[k] - a[k]) * t[:, None]
 
 
 def _stable_poses(mesh: trimesh.Trimesh, name: str) -> tuple[np.ndarray, np.ndarray]:

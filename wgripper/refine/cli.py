@@ -2,19 +2,20 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
 
 def add_refine_parser(sub) -> None:
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    from ..cli_common import HelpFormatter, add_device_argument
+
     r = sub.add_parser("refine", help="refine a run's best design by gradient ascent, judged in the simulator",
-                       formatter_class=fmt)
+                       formatter_class=HelpFormatter)
     r.add_argument("run", help="design-run folder (its best design is the start)")
-    r.add_argument("--model", default=None, help="GEN model folder(s), comma-separated for an ensemble (gradient gen)")
+    r.add_argument("--model", default=None, help="GEN model folder(s), comma-separated for an ensemble "
+                   "(default: none; --gradient gen needs one)")
     r.add_argument("--gradient", default="gen", choices=["gen", "diffsim"], help="gradient source")
-    r.add_argument("--out", default=None, help="output folder (default RUN/refine-GRADIENT)")
+    r.add_argument("--out", default=None, help="output folder (default: RUN/refine-GRADIENT)")
     r.add_argument("--steps", type=int, default=40, help="gradient steps at most")
     r.add_argument("--lr", type=float, default=0.01, help="Adam step size (normalised design units)")
     r.add_argument("--trust-radius", type=float, default=0.1, help="largest change of a design coordinate")
@@ -26,9 +27,11 @@ def add_refine_parser(sub) -> None:
     r.add_argument("--window", default="lift", choices=["close", "lift", "shake"], help="diffsim: window start")
     r.add_argument("--horizon", type=int, default=400, help="diffsim: steps under the tape")
     r.add_argument("--diff-objects", type=int, default=8, help="diffsim: training objects (2 trials each)")
-    r.add_argument("--physics", default="", help="checks and judgement in shifted physics, e.g. 'mu=0.3'")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--physics", default="", help="checks and judgement in shifted physics, e.g. 'mu=0.3' "
+                   "(default: none, the run's physics)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the check objects and trials")
+    r.add_argument("--workers", type=int, default=2, help="worker processes (one core each)")
+    add_device_argument(r)
     r.set_defaults(func=cmd_refine)
 
 
@@ -37,14 +40,20 @@ def make_objective(args, info):
     from .objectives import run_diffsim_objective, run_gen_objective
 
     if args.gradient == "gen":
-        from ..learn.train import load_model
+        from ..learn.train import load_model, model_version
+        from ..provenance import require_current
 
         if not args.model:
             raise ValueError("--gradient gen needs --model (a folder from 'wgripper gen train' or 'gen adapt')")
-        models = [load_model(m.strip())[0] for m in str(args.model).split(",") if m.strip()]
+        folders = [m.strip() for m in str(args.model).split(",") if m.strip()]
+        for m in folders:
+            require_current(model_version(m), f"the GEN model {m}",
+                            "its predictions are of another protocol's trials; train one on a dataset of this version")
+        models = [load_model(m, args.device)[0] for m in folders]
         return run_gen_objective(info, models, args.samples, args.penalty)
     train, _ = info.objects()
-    return run_diffsim_objective(info, train.objects[: max(1, args.diff_objects)], args.window, args.horizon)
+    return run_diffsim_objective(info, train.objects[: max(1, args.diff_objects)], args.window, args.horizon,
+                                 device=args.device)
 
 
 def cmd_refine(args) -> int:
@@ -54,7 +63,7 @@ def cmd_refine(args) -> int:
     physics = parse_physics(args.physics)
     cfg = RefineConfig(steps=args.steps, lr=args.lr, trust_radius=args.trust_radius, check_every=args.check_every,
                        budget=args.budget, eval_trials=args.eval_trials, physics=physics, seed=args.seed,
-                       workers=args.workers)
+                       workers=args.workers, device=args.device)
     info = RunInfo.from_run(args.run)
     objective = make_objective(args, info)
     out = Path(args.out or Path(args.run) / f"refine-{args.gradient}")

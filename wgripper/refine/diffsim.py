@@ -4,12 +4,13 @@ A trial is simulated as usual (``TrialSimulator``, no gradient) up to the start 
 start of the shake (t = 2.0 s); from there ``horizon`` steps are recorded on a ``wp.Tape`` with one
 set of arrays per step (states, stick springs, slide, hand), so the adjoint of every kernel sees the
 values of its own step: the field tabulation of the design, our contact kernel, Newton's
-SemiImplicit integration and the force-bounded finger slide. The surrogate of failure is the slip,
+SemiImplicit integration, the implicit contact step and the force-bounded slide and hand: the one step
+function of ``TrialSimulator.step``. The surrogate of failure is the slip,
 the mean squared displacement [mm^2] of the object's centre of mass relative to the pinch over the
 window, over the worlds that hold the object when the window starts. The gradient is truncated at the
 window start (the state there is taken as given): that is what "short horizon" means, and it is also
 the reason to use one: with explicit integration and stick-slip friction the adjoint grows with the
-horizon (``scripts/diffsim_report.py`` measures where it explodes).
+horizon (``scripts/gradient_report.py`` measures where it explodes).
 
 ``SlipSurrogate`` wraps it as a ``torch.autograd.Function`` of the control heights: the control
 tensor is handed to Warp with ``wp.from_torch`` and the gradient comes back with ``wp.to_torch``, no
@@ -81,31 +82,24 @@ class ShortHorizonSim:
         prefix: control heights [1, 2, 5, 5] to simulate up to the window start with (default: the
         same design). Holding it fixed makes the truncated gradient checkable by finite differences.
         """
-        from ..kernels import finger_contact as fc
         from ..kernels import finger_field as ff
-        from ..kernels import hand_schedule as hs
+        from ..sim.trials import ContactSums, StepBuffers
 
-        sim, trial, s = self.sim, self.preset.trial, self.preset.sim
+        sim = self.sim
         W = self.world_count
         dev = sim.device
         sim.load(np.zeros(W, dtype=np.int64), self.o_idx, self.t_idx, self.objects,
-                 control.numpy() if prefix is None else prefix, self.scenario, trial)
+                 control.numpy() if prefix is None else prefix, self.scenario, self.preset.trial)
         a = sim.advance(self.start_step)
         cap = sim.point_capacity
         H = self.horizon
         rg = with_grad
-        state0 = sim.states[a]
         states = [sim.model.state(requires_grad=rg) for _ in range(H + 1)]
-        wp.copy(states[0].body_q, state0.body_q)
-        wp.copy(states[0].body_qd, state0.body_qd)
-        new = lambda dtype=float, shape=W: wp.zeros(shape, dtype=dtype, device=dev, requires_grad=rg)  # noqa: E731
-        stick = [wp.clone(sim.stick[a], requires_grad=rg)] + [new(wp.vec3, (W, cap, fc.STICK_SLOTS)) for _ in range(H)]
-        slide = [wp.clone(sim.slide, requires_grad=rg)] + [new() for _ in range(H)]
-        slide_vel = [wp.clone(sim.slide_vel, requires_grad=rg)] + [new() for _ in range(H)]
-        hand = [wp.clone(sim.hand_pos)] + [new(wp.vec3) for _ in range(H)]
-        hand_vel = [wp.clone(sim.hand_vel)] + [new(wp.vec3) for _ in range(H)]
-        finger_force = [new() for _ in range(H)]
-        penetration = wp.zeros(W, dtype=float, device=dev)
+        wp.copy(states[0].body_q, sim.states[a].body_q)
+        wp.copy(states[0].body_qd, sim.states[a].body_qd)
+        buffers = [StepBuffers.zeros(W, cap, sim.finger_sample_count, dev, requires_grad=rg) for _ in range(H + 1)]
+        buffers[0].assign(sim.buffers[a])
+        sums = [ContactSums.zeros(W, dev, requires_grad=rg) for _ in range(H)]
         # The shake window counts the worlds whose grasp held (the label is set at t = 2.0 s, the window
         # start): the others have nothing to slip from. Earlier windows count every world.
         held = sim.grasp.numpy().astype(bool) if self.window == "shake" else np.ones(W, dtype=bool)
@@ -115,29 +109,13 @@ class ShortHorizonSim:
         tape = wp.Tape() if rg else None
         with tape if rg else contextlib.nullcontext():
             ff.launch_tabulate(control, table)
+            sim.place_finger_samples(table)
             for k in range(H):
-                sk = states[k]
-                wp.launch(
-                    fc.eval_finger_contact, dim=fc.contact_launch_dim(W, cap),
-                    inputs=[sk.body_q, sk.body_qd, sim.world_object, sim.world_design, sim.world_mu,
-                            sim.world_contact_scale, sim.object_point_start, sim.object_point_count,
-                            sim.object_radius, sim.point_position, sim.point_weight, table, hand[k], hand_vel[k],
-                            slide[k], slide_vel[k], stick[k], s.contact_ke, s.contact_kd, s.contact_kt,
-                            s.contact_kt_damp, trial.torsion_length, s.dt],
-                    outputs=[stick[k + 1], sk.body_f, finger_force[k], penetration], device=dev,
-                )
-                sim.solver.step(sk, states[k + 1], sim.control, None, s.dt)
-                wp.launch(
-                    hs.advance_slide_and_hand, dim=W,
-                    inputs=[self.start_step + k + 1, sim.world_hover_z, sim.world_grasp_z, sim.world_difficulty,
-                            sim.world_grip, finger_force[k], slide[k], slide_vel[k], s.dt, trial.lift_height,
-                            trial.shake_amplitude, trial.max_slide, trial.close_time,
-                            2.0 * trial.finger_mass * s.finger_inertia_scale, s.drive_kp, s.drive_kd],
-                    outputs=[slide[k + 1], slide_vel[k + 1], hand[k + 1], hand_vel[k + 1]], device=dev,
-                )
-            wp.launch(slip_loss, dim=W, inputs=[states[0].body_q, hand[0], states[H].body_q, hand[H], weight,
-                                                FINGER_DROP], outputs=[loss], device=dev)
-        self._keep = (states, stick, slide, slide_vel, hand, hand_vel, finger_force, table)  # alive for backward
+                # The same step function as the captured forward pass, with one buffer set per step.
+                sim.step(states[k], states[k + 1], buffers[k], buffers[k + 1], sums[k], field_table=table, clear=False)
+            wp.launch(slip_loss, dim=W, inputs=[states[0].body_q, buffers[0].hand, states[H].body_q,
+                                                buffers[H].hand, weight, FINGER_DROP], outputs=[loss], device=dev)
+        self._keep = (states, buffers, sums, table)  # alive for backward
         self.held = int(held.sum())
         return float(loss.numpy()[0]), tape, loss
 

@@ -37,12 +37,13 @@ class GenObjective:
             for p in m.parameters():
                 p.requires_grad_(False)
         self.space = space or DesignSpace()
-        self.objects = torch.tensor(clouds, dtype=torch.float32)
-        self.d = torch.full((len(clouds),), float(difficulty))
-        self.pad = torch.tensor(pad_samples())
+        self.device = next(self.models[0].parameters()).device  # the tensors live where the models do
+        self.objects = torch.tensor(clouds, dtype=torch.float32, device=self.device)
+        self.d = torch.full((len(clouds),), float(difficulty), device=self.device)
+        self.pad = torch.tensor(pad_samples(), device=self.device)
         S2 = 2 * self.pad.shape[0]
         self.flags = torch.tensor(np.concatenate([finger_flags(S2 // 2), np.full(clouds.shape[1], FLAG_OBJECT)]),
-                                  dtype=torch.long).expand(len(clouds), -1)
+                                  dtype=torch.long, device=self.device).expand(len(clouds), -1)
         self.penalty = penalty
 
     def predict(self, u: torch.Tensor) -> torch.Tensor:
@@ -52,13 +53,13 @@ class GenObjective:
         return torch.stack([torch.sigmoid(m(pts, self.flags, self.d)).mean() for m in self.models])
 
     def value_and_grad(self, u: np.ndarray) -> tuple[float, np.ndarray, int]:
-        x = torch.tensor(u, dtype=torch.float32, requires_grad=True)
+        x = torch.tensor(u, dtype=torch.float32, device=self.device, requires_grad=True)
         scores = self.predict(x)
         value = scores.mean()
         if len(self.models) > 1 and self.penalty > 0:
             value = value - self.penalty * scores.std()
         value.backward()
-        return float(value.detach()), x.grad.numpy().astype(np.float64), 0
+        return float(value.detach()), x.grad.cpu().numpy().astype(np.float64), 0
 
 
 def run_gen_objective(info, models, samples: int = 2, penalty: float = 0.0) -> GenObjective:
@@ -68,10 +69,10 @@ def run_gen_objective(info, models, samples: int = 2, penalty: float = 0.0) -> G
     return GenObjective(models, clouds, info.difficulty, info.space, penalty=penalty)
 
 
-def run_diffsim_objective(info, objects, window: str = "lift", horizon: int = 400):
+def run_diffsim_objective(info, objects, window: str = "lift", horizon: int = 400, device: str | None = None):
     """The diff-sim objective of a design run on ``objects`` (2 trials each, the run's physics and D)."""
     from .diffsim import DiffSimObjective, ShortHorizonSim
 
     model = ShortHorizonSim(objects, 2, info.difficulty, info.protocol(), seed=info.seed + 37, window=window,
-                            horizon=horizon)
+                            horizon=horizon, device=device)
     return DiffSimObjective(model, info.space)

@@ -41,7 +41,7 @@ from ..gripper.design import DesignSpace
 from ..gripper.io import load_design, save_design
 from ..sim.executor import BatchRequest, make_executor
 from ..stats import normal_ci, success_table
-from ..util import write_json
+from ..util import check_device, write_json
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +60,8 @@ class Objective(Protocol):
 
 @dataclass(frozen=True)
 class RefineConfig:
+    """How a design is refined: the optimiser, the trust region, the simulator checks and the judgement."""
+
     steps: int = 40
     """Gradient steps at most."""
     lr: float = 0.01
@@ -85,11 +87,16 @@ class RefineConfig:
     physics: tuple[tuple[str, float], ...] = ()
     """Physics changes for the checks and the held-out judgement (e.g. a shifted "reality")."""
     seed: int = 0
+    """Seed of the check objects and trials."""
     workers: int = 2
+    """Worker processes for the simulator checks and the judgement (one core each)."""
+    device: str = "cpu"
+    """Warp device of the simulator (and torch device of the GEN objective's models)."""
 
     def __post_init__(self) -> None:
         for name in ("steps", "check_every", "check_objects", "check_trials", "patience", "eval_trials", "workers"):
             check_positive_int(f"refine {name}", getattr(self, name))
+        check_device("refine device", self.device)
         if not (0.0 < self.trust_radius <= 1.0):
             raise ValueError(f"refine trust_radius must be in (0, 1], got {self.trust_radius!r}")
         if not (self.lr > 0.0):
@@ -111,13 +118,13 @@ class RunInfo:
 
     @classmethod
     def from_run(cls, run: str | Path) -> RunInfo:
-        from ..search.design_run import CONFIG, DesignRunConfig
+        """The run's config and best design; a run of another protocol version is refused."""
+        from ..search.design_run import load_run_config
 
         run = Path(run)
-        if not (run / CONFIG).is_file():
-            raise FileNotFoundError(f"{run}: not a design run (no {CONFIG}); make one with 'wgripper design'")
+        config = load_run_config(run, "refine a design searched under this version (start a new design run)")
         start, space = load_design(run)
-        return cls(run, DesignRunConfig.from_toml(run / CONFIG), start, space)
+        return cls(run, config, start, space)
 
     @property
     def dataset(self) -> str:
@@ -184,11 +191,12 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     spent = 0
     history: list[dict] = []
     t0 = time.perf_counter()
-    with make_executor(train.objects, preset, cfg.workers) as ex:
+    with make_executor(train.objects, preset, cfg.workers, device=cfg.device) as ex:
 
         def check(u: np.ndarray) -> np.ndarray:
             nonlocal spent
-            res = ex.evaluate(BatchRequest(u[None], check_objs, cfg.check_trials, info.difficulty, check_seed))
+            res = ex.evaluate(BatchRequest(u[None], check_objs, cfg.check_trials, info.difficulty, check_seed,
+                                           info.space))
             spent += res.layout.world_count
             return res.score[0].ravel()
 
@@ -239,9 +247,9 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     search_s = time.perf_counter() - t0
     # Held-out judgement: test objects, a seed neither the run nor the checks used, start vs refined paired.
     # The last iterate is judged too: what the gradient alone would have shipped, without the checks.
-    with make_executor(test.objects, preset, cfg.workers) as ex:
+    with make_executor(test.objects, preset, cfg.workers, device=cfg.device) as ex:
         res = ex.evaluate(BatchRequest(np.stack([info.start, best_u, u]), tuple(range(len(test))), cfg.eval_trials,
-                                       info.difficulty, info.eval_seed))
+                                       info.difficulty, info.eval_seed, info.space))
     # Paired: both designs met the very same trials, so the per-trial difference has a tighter interval.
     diff = normal_ci(res.score[1] - res.score[0])
     report = {

@@ -11,29 +11,38 @@ log = logging.getLogger(__name__)
 
 
 def add_design_parser(sub) -> None:
-    d = sub.add_parser(
-        "design", help="CMA-ES design run with the automated curriculum",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
+    from ..cli_common import HelpFormatter, add_device_argument
+
+    d = sub.add_parser("design", help="CMA-ES design run with the automated curriculum", formatter_class=HelpFormatter)
     src = d.add_mutually_exclusive_group()
-    src.add_argument("--dataset", default=None, help="built-in dataset (default: fruits)")
-    src.add_argument("--objects", default=None, help="a folder of meshes to design for")
+    src.add_argument("--dataset", default=None, help="built-in dataset (default: fruits, or the --config file's)")
+    src.add_argument("--objects", default=None, help="a folder of meshes to design for, instead of --dataset "
+                     "(default: none)")
     d.add_argument("--out", required=True, help="run directory")
     d.add_argument("--budget", default=None, choices=["tiny", "small", "default", "large"],
-                   help="search budget preset (default: default)")
-    d.add_argument("--config", default=None, help="TOML file with DesignRunConfig fields; flags override it")
-    d.add_argument("--seed", type=int, default=None, help="seed of CMA-ES and the trials (default 0)")
-    d.add_argument("--workers", type=int, default=None, help="worker processes, one core each (default 2)")
+                   help="search budget preset (default: default, or the --config file's search table)")
+    d.add_argument("--config", default=None, help="TOML file with DesignRunConfig fields; flags override it "
+                   "(default: none; with --resume, the run's own config.toml)")
+    d.add_argument("--seed", type=int, default=None, help="seed of CMA-ES and the trials (default: 0, or the --config file's)")
+    d.add_argument("--workers", type=int, default=None, help="worker processes, one core each "
+                   "(default: 2, or the --config file's)")
     d.add_argument("--executor", default=None, choices=["auto", "inprocess", "process", "ray"],
-                   help="how trials are spread over workers (default auto)")
-    d.add_argument("--address", default=None, help="Ray cluster address ('auto' joins this node's cluster)")
-    d.add_argument("--target-difficulty", type=float, default=None, help="D: shake speed to design for [m/s] (default 1.0)")
+                   help="how trials are spread over workers (default: auto, or the --config file's)")
+    d.add_argument("--address", default=None, help="Ray cluster address ('auto' joins this node's cluster); "
+                   "implies --executor ray (default: none, a local cluster with --executor ray)")
+    d.add_argument("--target-difficulty", type=float, default=None,
+                   help="D: shake speed to design for [m/s] (default: 1.0, or the --config file's)")
     d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
+    d.add_argument("--mirrored", action="store_true", help="both fingers share one field (25 design values, not 50)")
     d.add_argument("--placement", default=None, choices=["com", "extent"],
-                   help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) (default extent)")
-    d.add_argument("--generations", type=int, default=None, help="override the budget's generation count")
-    d.add_argument("--count", type=int, default=None, help="use only the first COUNT objects of the dataset")
+                   help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) "
+                   "(default: extent, or the --config file's)")
+    d.add_argument("--generations", type=int, default=None,
+                   help="override the budget's generation count (default: the budget's)")
+    d.add_argument("--count", type=int, default=None, help="use only the first COUNT objects of the dataset "
+                   "(default: all)")
     d.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    add_device_argument(d, default=None, note="cpu, or the --config file's")
     d.set_defaults(func=cmd_design)
 
 
@@ -65,9 +74,13 @@ def build_config(args: argparse.Namespace):
     if args.address is not None:
         kw["ray_address"] = args.address
         kw.setdefault("executor", "ray")
+    if args.device is not None:
+        kw["device"] = args.device
     search = cfg.search if args.budget is None else BUDGETS[args.budget]
     if args.generations is not None:
         search = dataclasses.replace(search, generations=args.generations)
+    if args.mirrored:
+        search = dataclasses.replace(search, mirrored=True)
     kw["search"] = search
     cur = cfg.curriculum
     if args.target_difficulty is not None:
@@ -85,6 +98,7 @@ def cmd_design(args: argparse.Namespace) -> int:
 
     cfg = build_config(args)
     bar = tqdm(total=cfg.search.generations, desc=f"design {cfg.dataset}", unit="gen", dynamic_ncols=True)
+    stages: dict[str, tqdm] = {}
 
     def progress(gen: int, r: dict) -> None:
         bar.n = gen
@@ -92,10 +106,23 @@ def cmd_design(args: argparse.Namespace) -> int:
                         tps=f"{r['trials_per_s']:.0f}")
         bar.refresh()
 
+    def finish(stage: str, done: int, total: int) -> None:
+        if stage not in stages:
+            bar.close()  # the search is over; each step after it gets a bar of its own
+            for other in stages.values():
+                other.close()
+            unit = "file set" if stage == "export" else "trial"
+            stages[stage] = tqdm(total=total, desc=stage, unit=unit, dynamic_ncols=True)
+        stages[stage].total = total
+        stages[stage].n = done
+        stages[stage].refresh()
+
     try:
-        summary = run_design(cfg, args.out, resume=args.resume, progress_fn=progress)
+        summary = run_design(cfg, args.out, resume=args.resume, progress_fn=progress, finish_fn=finish)
     finally:
         bar.close()
+        for b in stages.values():
+            b.close()
     if summary.get("finished") is False:
         return 0
     m = summary["method"]

@@ -11,14 +11,15 @@ of a dozen noisy scores is biased upward, and crowning it crowns luck. At the en
 the final mean meet once more on a validation batch of every training object at d = D.
 
 Run directory:
-    config.toml          the exact configuration
+    config.toml          the exact configuration, with the protocol version and design space it ran under
     generations.jsonl    one JSON line a generation
     checkpoint.pkl       our own state (CMA-ES, RNG, curriculum, incumbent); pickle of our own objects only
     trials/gen_NNNN.npz  every simulated trial of a generation, by column (design, object, pose, d, labels)
     best_design.json     the incumbent design vector
     fingers/             its left and right fingers as STL (mm), checks.json and fingers.png
     fitness.png, curriculum.png
-    summary.json         final held-out evaluation of neutral and designed fingers (and the paired gain)
+    summary.json         final held-out evaluation of neutral and designed fingers (and the paired gain),
+                         with the protocol version and design space
     heldout_tN.json      optional re-evaluation with N trials per object (``reevaluate``)
 """
 
@@ -37,15 +38,16 @@ from typing import Callable
 
 import numpy as np
 
+from .. import provenance
 from ..config import (
     Preset, check_positive_int, dataclass_from_dict, dataclass_to_dict, get_preset, read_toml, to_toml,
 )
 from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
 from ..objects.datasets import load_dataset
-from ..sim.executor import BatchRequest, make_executor
+from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
 from ..stats import normal_ci, success_table
-from ..util import atomic_write_bytes, atomic_write_text, write_json
+from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
 from .curriculum import CurriculumConfig, CurriculumState, update
 
 log = logging.getLogger(__name__)
@@ -95,7 +97,8 @@ class EvalConfig:
     """The final held-out evaluation."""
 
     trials_per_object: int = 8
-    """Trials per test object (the issue asks at least 8)."""
+    """Trials per test object. The project reports held-out success on at least 8 trials per test object:
+    fewer give intervals too wide to tell designs apart."""
     seed_offset: int = 7919
     """Added to the run seed for the held-out trials (new poses, new seeds)."""
 
@@ -123,6 +126,8 @@ class DesignRunConfig:
     """'auto' (in-process for 1 worker, else processes), 'inprocess', 'process' or 'ray'."""
     ray_address: str = ""
     """Ray cluster to join ('auto' = the one this node belongs to); empty starts a local one."""
+    device: str = "cpu"
+    """Warp device the trials run on: 'cpu', 'cuda' or 'cuda:N'."""
     search: SearchConfig = field(default_factory=lambda: BUDGETS["default"])
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
@@ -138,17 +143,48 @@ class DesignRunConfig:
             raise ValueError(f"executor must be one of {EXECUTORS}, got {self.executor!r}")
         if not isinstance(self.dataset_count, int) or self.dataset_count < 0:
             raise ValueError(f"dataset_count must be >= 0, got {self.dataset_count!r}")
+        check_device("device", self.device)
 
     def protocol(self) -> Preset:
         """The run's preset with its placement."""
         return get_preset(self.preset, placement=self.placement)
 
+    def design_space(self) -> DesignSpace:
+        """The space the run searches (``search.mirrored``)."""
+        return DesignSpace(mirrored=self.search.mirrored)
+
     def to_toml(self) -> str:
-        return to_toml(dataclass_to_dict(self))
+        """The config as a run directory holds it: its fields, the protocol version and the design space."""
+        return to_toml({**provenance.record(self.design_space()), **dataclass_to_dict(self)})
 
     @classmethod
     def from_toml(cls, path: str | Path) -> DesignRunConfig:
-        return dataclass_from_dict(cls, read_toml(path), str(path))
+        """A config from TOML: a run's config.toml or a hand-written file of DesignRunConfig fields.
+
+        The recorded ``protocol_version`` is not a setting and is not checked here (a v1 run's config can
+        seed a new run); ``load_run_config`` checks it for a run directory. A recorded ``design_space``
+        must be one this code implements and agree with ``search.mirrored``.
+        """
+        data = read_toml(path)
+        data.pop("protocol_version", None)
+        desc = data.pop("design_space", None)
+        cfg = dataclass_from_dict(cls, data, str(path))
+        if desc is not None:
+            space = DesignSpace.from_description(desc, f"{path}: design_space")
+            if space != cfg.design_space():
+                raise ValueError(f"{path}: design_space.mirrored = {space.mirrored} contradicts "
+                                 f"search.mirrored = {cfg.search.mirrored}")
+        return cfg
+
+
+def load_run_config(run: str | Path, todo: str) -> DesignRunConfig:
+    """The config of design-run directory ``run``, refusing a run made under another protocol version
+    (``todo`` says what to do instead)."""
+    run = Path(run)
+    if not (run / CONFIG).is_file():
+        raise FileNotFoundError(f"{run}: not a design run (no {CONFIG}); make one with 'wgripper design'")
+    provenance.require_current(provenance.run_version(run), f"the design run {run}", todo)
+    return DesignRunConfig.from_toml(run / CONFIG)
 
 
 def generation_seed(seed: int, generation: int) -> int:
@@ -206,20 +242,25 @@ def run_design(
     progress_fn: Callable[[int, dict], None] | None = None,
     evaluate: bool = True,
     stop_after: int | None = None,
+    finish_fn: Callable[[str, int, int], None] | None = None,
 ) -> dict:
     """Run (or resume) a design run into directory ``out``; returns the summary dict.
 
+    progress_fn(generation, record) is called after every generation; finish_fn(stage, done, total)
+    during the steps after the search ('final selection' and 'held-out evaluation' in trials, 'export'
+    in files), so a caller can show their progress too.
     stop_after: stop after this many generations of this call (a test hook for interrupted runs).
     """
     out = Path(out)
-    space = DesignSpace(mirrored=cfg.search.mirrored)
+    space = cfg.design_space()
     train, test = run_objects(cfg)  # validates the dataset before any simulation
     preset = cfg.protocol()
     ckpt = out / CHECKPOINT
     if resume:
         if not ckpt.is_file():
             raise FileNotFoundError(f"--resume: no {CHECKPOINT} in {out}")
-        saved = DesignRunConfig.from_toml(out / CONFIG)
+        saved = load_run_config(out, "finish it with the wgripper release that started it, or start a new run "
+                                     "with another --out")
         if saved != cfg:
             raise ValueError(f"--resume: the config differs from the run's {out / CONFIG}; resume with the same settings")
         with open(ckpt, "rb") as f:
@@ -233,7 +274,8 @@ def run_design(
         atomic_write_text(out / CONFIG, cfg.to_toml())
         state = _new_state(cfg, space)
 
-    executor = make_executor(train.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address)
+    executor = make_executor(train.objects, preset, cfg.workers, device=cfg.device, kind=cfg.executor,
+                             address=cfg.ray_address)
     done_this_call = 0
     interrupted = False
     try:
@@ -267,11 +309,21 @@ def run_design(
     _plots(out, state.history)
     if state.generation < cfg.search.generations or not evaluate:
         return {"generations_done": state.generation, "finished": False}
-    state = select_final(cfg, state, train, preset)
+
+    def stage(name: str) -> Callable[[int, int], None] | None:
+        return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
+
+    state = select_final(cfg, state, train, preset, space, progress=stage("final selection"))
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
-    summary = final_evaluation(cfg, state, test, preset, space)
+    summary = final_evaluation(cfg, state, test, preset, space, progress=stage("held-out evaluation"))
+    export_progress = stage("export")
+    if export_progress:
+        export_progress(0, 1)
     summary["fingers"] = export_run_fingers(state.incumbent, space, out / "fingers")
+    if export_progress:
+        export_progress(1, 1)
+    summary.update(provenance.record(space))
     write_json(out / SUMMARY, summary)
     return summary
 
@@ -300,7 +352,7 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
     d = state.curriculum.d
     mean = np.clip(np.asarray(es.mean), 0.0, 1.0)
     designs = np.concatenate([pop, mean[None], state.incumbent[None]])
-    res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed))
+    res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed, space))
     scores = res.score.mean(axis=(1, 2))
     pop_scores, mean_score, inc_score = scores[:-2], float(scores[-2]), float(scores[-1])
     es.tell(pop.tolist(), (-pop_scores).tolist())
@@ -364,15 +416,19 @@ def _truncate_generations(path: Path, generations: int) -> None:
     atomic_write_text(path, "".join(ln + "\n" for ln in lines))
 
 
-def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset) -> RunState:
+def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset, space: DesignSpace,
+                 progress: Callable[[int, int], None] | None = None) -> RunState:
     """Incumbent against the final CMA-ES mean on every training object at d = D (fresh seed)."""
     mean = np.clip(np.asarray(state.es.mean), 0.0, 1.0)
     if np.array_equal(mean, state.incumbent):
+        if progress is not None:
+            progress(0, 0)
         return state
     seed = generation_seed(cfg.seed, 10**6)
-    with make_executor(train.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
-        res = ex.evaluate(BatchRequest(np.stack([state.incumbent, mean]), tuple(range(len(train))),
-                                       cfg.search.trials_per_object, cfg.curriculum.target, seed))
+    with _executor(cfg, train, preset) as ex:
+        req = BatchRequest(np.stack([state.incumbent, mean]), tuple(range(len(train))),
+                           cfg.search.trials_per_object, cfg.curriculum.target, seed, space)
+        res = evaluate_with_progress(ex, req, progress)
     s_inc, s_mean = res.score.mean(axis=(1, 2))
     state = copy.deepcopy(state)
     if s_mean > s_inc:
@@ -383,10 +439,12 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset) -
     return state
 
 
-def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace) -> dict:
+def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace,
+                     progress: Callable[[int, int], None] | None = None) -> dict:
     """Neutral vs designed fingers on held-out trials: test objects, new seeds, d = D."""
     summary = heldout_comparison(cfg, state.incumbent, test, preset, space,
-                                 cfg.evaluation.trials_per_object, cfg.seed + cfg.evaluation.seed_offset)
+                                 cfg.evaluation.trials_per_object, cfg.seed + cfg.evaluation.seed_offset,
+                                 progress=progress)
     summary.update({
         "generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
         "simulated_trials": int(sum(r["trials"] for r in state.history)),
@@ -394,8 +452,13 @@ def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset
     return summary
 
 
+def _executor(cfg: DesignRunConfig, objects, preset: Preset):
+    return make_executor(objects.objects, preset, cfg.workers, device=cfg.device, kind=cfg.executor,
+                         address=cfg.ray_address)
+
+
 def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset, space: DesignSpace,
-                       trials_per_object: int, seed: int) -> dict:
+                       trials_per_object: int, seed: int, progress: Callable[[int, int], None] | None = None) -> dict:
     """Neutral and design u on the same held-out trials (test objects, seed, d = D).
 
     Besides each design's success table, ``gain`` is the paired difference design - neutral per trial
@@ -404,8 +467,9 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
     """
     D = cfg.curriculum.target
     designs = np.stack([space.neutral, np.asarray(u, dtype=np.float64)])
-    with make_executor(test.objects, preset, cfg.workers, kind=cfg.executor, address=cfg.ray_address) as ex:
-        res = ex.evaluate(BatchRequest(designs, tuple(range(len(test))), trials_per_object, D, seed))
+    with _executor(cfg, test, preset) as ex:
+        req = BatchRequest(designs, tuple(range(len(test))), trials_per_object, D, seed, space)
+        res = evaluate_with_progress(ex, req, progress)
     method = "cl" if cfg.curriculum.enabled else "es"
     gain, lo, hi = normal_ci(res.score[1] - res.score[0])
     return {
@@ -418,13 +482,15 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
 
 
 def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | None = None,
-               workers: int | None = None) -> dict:
+               workers: int | None = None, device: str | None = None,
+               progress: Callable[[int, int], None] | None = None) -> dict:
     """Held-out comparison of a finished run's best design with more trials per object.
 
     The trials are new: the seed is the run seed + ``seed_offset`` (by default the run's evaluation
     offset + the trial count, so it differs from the run's own evaluation). Written, and reused when
     present, as ``OUT/heldout_tN.json`` (``heldout_tN_sOFFSET.json`` with a seed offset given); the
-    search and ``summary.json`` are untouched.
+    search and ``summary.json`` are untouched. A run made under another protocol version is refused.
+    ``workers`` and ``device`` replace the run's own; ``progress(done, total)`` reports trials.
     """
     from ..gripper.io import load_design
 
@@ -433,17 +499,21 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
     for name in (CONFIG, SUMMARY, BEST_DESIGN):
         if not (out / name).is_file():
             raise FileNotFoundError(f"{out} is not a finished design run: no {name}")
+    cfg = load_run_config(out, "its design was searched under other physics; start a new design run instead")
     path = out / (f"heldout_t{trials_per_object}.json" if seed_offset is None
                   else f"heldout_t{trials_per_object}_s{seed_offset}.json")
     if path.is_file():
         return json.loads(path.read_text())
-    cfg = DesignRunConfig.from_toml(out / CONFIG)
     if workers is not None:
         cfg = dataclass_replace(cfg, workers=workers)
+    if device is not None:
+        cfg = dataclass_replace(cfg, device=device)
     u, space = load_design(out)
     _, test = run_objects(cfg)
     offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
-    result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object, cfg.seed + offset)
+    result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object, cfg.seed + offset,
+                                progress=progress)
+    result.update(provenance.record(space))
     write_json(path, result)
     return result
 

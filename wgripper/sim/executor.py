@@ -8,6 +8,7 @@ the labels of the unsplit one.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import multiprocessing as mp
 import os
@@ -16,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Preset
+from ..gripper.design import DesignSpace
 from ..objects.mesh import PreparedObject
 from .layout import WorldLayout
 from .scenario import Scenario
@@ -29,24 +31,32 @@ class BatchRequest:
     """One batch: designs x chosen objects x trials."""
 
     designs: np.ndarray
-    """Normalised design vectors, shape [design_count, n]."""
+    """Normalised design vectors, shape [design_count, design_space.size]."""
     object_indices: tuple[int, ...]
     """Indices into the executor's object list."""
     trials: int
+    """Trials per (design, object)."""
     difficulty: float
+    """Peak shake speed d [m/s]."""
     seed: int
+    """Seed of the trial randomness."""
+    design_space: DesignSpace = DesignSpace()
+    """The space the design vectors live in (mirrored designs have 25 entries, two-finger ones 50)."""
 
 
 def split_by_objects(req: BatchRequest, parts: int) -> list[BatchRequest]:
     """The batch cut into up to ``parts`` requests over disjoint, consecutive object chunks."""
     chunks = [c for c in np.array_split(np.asarray(req.object_indices), parts) if len(c)]
-    return [BatchRequest(req.designs, tuple(int(i) for i in c), req.trials, req.difficulty, req.seed) for c in chunks]
+    return [dataclasses.replace(req, object_indices=tuple(int(i) for i in c)) for c in chunks]
 
 
 class InProcessExecutor:
     """Runs every batch in this process."""
 
     def __init__(self, objects: list[PreparedObject], preset: Preset, device: str | None = None) -> None:
+        from ..util import quiet_warp
+
+        quiet_warp()  # before run_trials first touches Warp (library use without the CLI)
         self.objects = objects
         self.preset = preset
         self.device = device
@@ -54,7 +64,8 @@ class InProcessExecutor:
 
     def evaluate(self, req: BatchRequest) -> TrialResult:
         objs = [self.objects[i] for i in req.object_indices]
-        return run_trials(req.designs, objs, req.trials, req.difficulty, self.preset, seed=req.seed, device=self.device)
+        return run_trials(req.designs, objs, req.trials, req.difficulty, self.preset, seed=req.seed,
+                          design_space=req.design_space, device=self.device)
 
     def close(self, terminate: bool = False) -> None:
         pass
@@ -151,6 +162,32 @@ def merge_by_objects(parts: list[TrialResult]) -> TrialResult:
     return TrialResult(
         layout=layout, grasp=cat("grasp"), shake=cat("shake"), score=cat("score"),
         final_position=cat("final_position"), final_quat=cat("final_quat"),
-        max_penetration=cat("max_penetration"), nonfinite=cat("nonfinite"), scenario=scen,
+        max_penetration=cat("max_penetration"), hold_penetration=cat("hold_penetration"),
+        nonfinite=cat("nonfinite"), scenario=scen,
         wall_time=max(p.wall_time for p in parts), info=dict(parts[0].info, workers=len(parts)),
     )
+
+
+def evaluate_with_progress(executor, req: BatchRequest, progress=None, worlds_per_worker: int = 256) -> TrialResult:
+    """``executor.evaluate(req)`` run as consecutive chunks of objects, so that a caller can show progress.
+
+    Each chunk holds about ``worlds_per_worker`` worlds per worker; ``progress(done, total)`` is called
+    with trial counts after every chunk. The result is the unchunked one (the trial randomness depends on
+    the seed, object and trial only), except ``wall_time``, which is the sum over the chunks.
+    """
+    per_object = len(req.designs) * req.trials
+    total = per_object * len(req.object_indices)
+    workers = max(1, int(getattr(executor, "workers", 1)))
+    step = max(workers, -(-worlds_per_worker * workers // per_object))
+    idx = req.object_indices
+    parts, done = [], 0
+    if progress is not None:
+        progress(0, total)
+    for start in range(0, len(idx), step):
+        part = executor.evaluate(dataclasses.replace(req, object_indices=tuple(idx[start:start + step])))
+        parts.append(part)
+        done += part.layout.world_count
+        if progress is not None:
+            progress(done, total)
+    merged = merge_by_objects(parts)
+    return dataclasses.replace(merged, wall_time=sum(p.wall_time for p in parts))

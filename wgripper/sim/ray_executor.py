@@ -2,7 +2,8 @@
 
 Each actor holds an ``InProcessExecutor`` (compiled Warp kernels, cached simulators, the object set)
 for its whole life. The object set goes into Ray's object store once (``ray.put``) and every actor
-receives it by reference; per batch only the request (design vectors, object indices, seeds) travels.
+receives it by reference; per batch only the request (design vectors with their design space, object
+indices, seeds) travels, so mirrored and two-finger designs run alike.
 A batch is split by objects exactly as in ``ProcessExecutor``, so results are bit-identical to the
 other executors. If an actor dies mid-batch (node lost, process killed), its chunk is re-run on a
 freshly started actor; the trial randomness depends only on (seed, object, trial), so the merged

@@ -60,7 +60,7 @@ def make_scenario(
     difficulty: float,
     seed: int,
 ) -> Scenario:
-    """Draw the initial conditions of every (object, trial) per PROTOCOL.md, "One trial"."""
+    """Draw the initial conditions of every (object, trial) per docs/protocol.md, "One trial"."""
     O, T = len(objects), trial_count
     pos = np.zeros((O, T, 3))
     quat = np.zeros((O, T, 4))

@@ -20,6 +20,7 @@ import warp as wp
 from ..config import Preset, SimConfig, TrialConfig, get_preset
 from ..gripper.design import FINGER_DROP, DesignSpace
 from ..objects.mesh import PreparedObject
+from .geometry import chunk_spheres, chunked_samples, finger_reach, finger_template, object_sdf, slide_limit
 from .layout import WorldLayout
 from .scenario import Scenario, make_scenario
 
@@ -47,7 +48,9 @@ class TrialResult:
     final_quat: np.ndarray
     """Object orientation at the end (x, y, z, w), [..., 4]."""
     max_penetration: np.ndarray
-    """Deepest contact over the trial [m]."""
+    """Deepest finger or palm contact over the trial [m]."""
+    hold_penetration: np.ndarray
+    """Deepest finger or palm contact during the hold, 1.85-2.0 s [m] (docs/protocol.md, "Contact")."""
     nonfinite: np.ndarray
     """The world produced a non-finite state, bool."""
     scenario: Scenario
@@ -70,15 +73,106 @@ class TrialResult:
         }
 
 
+@dataclass
+class StepBuffers:
+    """The per-world state our kernels carry from step to step, besides Newton's ``State``.
+
+    The captured forward pass alternates two sets; the taped path (``wgripper.refine.diffsim``) uses one
+    set per step, so the adjoint of every kernel sees its own step's values.
+    """
+
+    step: wp.array
+    """Steps taken, shape [world_count], int."""
+    slide: wp.array
+    """Each finger's travel toward the centre [m], shape [world_count]."""
+    slide_vel: wp.array
+    """Slide velocity [m/s], shape [world_count]."""
+    hand: wp.array
+    """Palm centre [m], shape [world_count], vec3."""
+    hand_vel: wp.array
+    """Palm velocity [m/s], shape [world_count], vec3."""
+    stick: wp.array
+    """Tangential stick displacement [m] per (world, sample, pair), shape [world_count, capacity, 4], vec3."""
+    twist: wp.array
+    """Torsional twist [rad] per (world, sample), one per pair, shape [world_count, capacity], vec4."""
+    finger_stick: wp.array
+    """Stick displacement [m] per (world, finger, finger-surface sample), shape [world_count, 2, S], vec3."""
+    finger_twist: wp.array
+    """Torsional twist [rad] per (world, finger, finger-surface sample), shape [world_count, 2, S]."""
+    stamp: wp.array
+    """Step at which each object sample's stick was last written, shape [world_count, capacity], int."""
+    finger_stamp: wp.array
+    """The same per finger-surface sample, shape [world_count, 2, S], int."""
+
+    FIELDS = ("step", "slide", "slide_vel", "hand", "hand_vel", "stick", "twist", "finger_stick", "finger_twist",
+              "stamp", "finger_stamp")
+
+    @staticmethod
+    def zeros(world_count: int, capacity: int, finger_samples: int, device, requires_grad: bool = False
+              ) -> StepBuffers:
+        from ..kernels.finger_contact import PAIRS
+
+        def z(shape, dtype=float):
+            return wp.zeros(shape, dtype=dtype, device=device, requires_grad=requires_grad)
+
+        n = world_count
+        return StepBuffers(
+            step=wp.zeros(n, dtype=int, device=device), slide=z(n), slide_vel=z(n), hand=z(n, wp.vec3),
+            hand_vel=z(n, wp.vec3), stick=z((n, capacity, PAIRS), wp.vec3), twist=z((n, capacity), wp.vec4),
+            finger_stick=z((n, 2, finger_samples), wp.vec3), finger_twist=z((n, 2, finger_samples)),
+            stamp=wp.full((n, capacity), -2, dtype=int, device=device),
+            finger_stamp=wp.full((n, 2, finger_samples), -2, dtype=int, device=device),
+        )
+
+    def assign(self, other: StepBuffers) -> None:
+        """Copy ``other``'s values into these arrays."""
+        for name in self.FIELDS:
+            wp.copy(getattr(self, name), getattr(other, name))
+
+
+@dataclass
+class ContactSums:
+    """Per-step accumulators of the contact kernels, zeroed at the start of every step."""
+
+    wrench: wp.array
+    """Contact wrench on the object (force [N], torque [N m]), shape [world_count], spatial_vector."""
+    finger_force: wp.array
+    """Contact force on the coupled slide [N], shape [world_count]."""
+    hand_force: wp.array
+    """Contact force on fingers and palm [N], shape [world_count], vec3."""
+    implicit_mat: wp.array
+    """Implicit-step blocks (linear, linear-angular, angular) [kg, kg m, kg m^2], shape [world_count, 3], mat33."""
+    implicit_vec: wp.array
+    """Implicit-step slide couplings (linear, angular), shape [world_count, 2], vec3."""
+    implicit_slide: wp.array
+    """Implicit-step slide weight [kg], shape [world_count]."""
+    hand_implicit: wp.array
+    """Implicit weight of the hand per axis [kg], shape [world_count], vec3."""
+    slide_dv: wp.array
+    """The slide's velocity change over the step [m/s], shape [world_count]."""
+
+    @staticmethod
+    def zeros(world_count: int, device, requires_grad: bool = False) -> ContactSums:
+        def z(dtype, shape=world_count):
+            return wp.zeros(shape, dtype=dtype, device=device, requires_grad=requires_grad)
+
+        n = world_count
+        return ContactSums(
+            z(wp.spatial_vector), z(float), z(wp.vec3), z(wp.mat33, (n, 3)), z(wp.vec3, (n, 2)),
+            z(float), z(wp.vec3), z(float),
+        )
+
+
 class TrialSimulator:
     """A Newton model of ``world_count`` object bodies plus the buffers of our kernels, reused per batch."""
 
     def __init__(self, world_count: int, sim: SimConfig, device: str | None = None) -> None:
         import newton
 
-        from ..kernels import finger_contact, finger_field, hand_schedule
+        from ..kernels import contact_solve, finger_contact, finger_field, finger_surface, hand_schedule
 
-        self._fc, self._ff, self._hs = finger_contact, finger_field, hand_schedule
+        self._fc, self._ff, self._hs, self._cs = finger_contact, finger_field, hand_schedule, contact_solve
+        self._fs = finger_surface
         self.world_count = world_count
         self.sim = sim
         self.device = wp.get_device(device)
@@ -98,13 +192,21 @@ class TrialSimulator:
         with wp.ScopedDevice(self.device):
             z = lambda dtype=float: wp.zeros(n, dtype=dtype)  # noqa: E731
             self.world_object, self.world_design = z(int), z(int)
-            self.world_mu, self.world_grip, self.world_contact_scale = z(), z(), z()
+            self.world_mu, self.world_grip = z(), z()
+            self.world_stiffness, self.world_damping, self.world_slide_limit = z(), z(), z()
+            self.world_finger_reach = z()
             self.world_hover_z, self.world_grasp_z, self.world_difficulty = z(), z(), z()
-            self.hand_pos, self.hand_vel = z(wp.vec3), z(wp.vec3)
-            self.slide, self.slide_vel, self.finger_force = z(), z(), z()
-            self.step_index, self.rest_z = z(int), z()
+            self.rest_z = z()
             self.grasp, self.shake, self.nonfinite = z(int), z(int), z(int)
-            self.penetration = z()
+            self.penetration, self.hold_penetration = z(), z()
+        self.sums = ContactSums.zeros(n, self.device)
+        face, param, area = finger_template(finger_contact.POINTS_PER_THREAD)
+        self.finger_template = (
+            wp.array(face, dtype=int, device=self.device),
+            wp.array(param.astype(np.float32), dtype=wp.vec2, device=self.device),
+            wp.array(area.astype(np.float32), dtype=float, device=self.device),
+        )
+        self.finger_sample_count = len(face)
         self._point_capacity = 0
 
     # ------------------------------------------------------------------------------------------------------
@@ -127,25 +229,55 @@ class TrialSimulator:
             raise ValueError(f"simulator holds {self.world_count} worlds, batch has {len(world_design)}")
         d_idx, o_idx, t_idx = world_design, world_object, world_trial
         dev = self.device
-        counts = np.array([len(o.points) for o in objects], dtype=np.int32)
+        chunk = self._fc.POINTS_PER_THREAD
+        parts = [chunked_samples(o, chunk) for o in objects]
+        counts = np.array([len(p[0]) for p in parts], dtype=np.int32)
         starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int32)
+        chunks = np.array([len(p[3]) for p in parts], dtype=np.int32)
+        chunk_starts = np.concatenate([[0], np.cumsum(chunks)[:-1]]).astype(np.int32)
+        cat = lambda k, dtype: wp.array(np.concatenate([p[k] for p in parts]).astype(np.float32), dtype=dtype, device=dev)  # noqa: E731
         self.object_point_start = wp.array(starts, dtype=int, device=dev)
         self.object_point_count = wp.array(counts, dtype=int, device=dev)
-        self.object_radius = wp.array([o.radius for o in objects], dtype=float, device=dev)
-        self.point_position = wp.array(np.concatenate([o.points for o in objects]), dtype=wp.vec3, device=dev)
-        self.point_weight = wp.array(np.concatenate([o.point_weight for o in objects]), dtype=float, device=dev)
+        self.object_chunk_start = wp.array(chunk_starts, dtype=int, device=dev)
+        self.object_radius = wp.array(np.array([o.radius for o in objects], dtype=np.float32), dtype=float, device=dev)
+        self.point_position, self.point_weight, self.point_normal = cat(0, wp.vec3), cat(1, float), cat(2, wp.vec3)
+        self.chunk_center, self.chunk_radius = cat(3, wp.vec3), cat(4, float)
         self.design_control = wp.array(control.astype(np.float32), dtype=float, device=dev)
         self.field_table = wp.zeros(
             (len(control), 2, self._ff.TABLE_NV, self._ff.TABLE_NW), dtype=wp.vec3, device=dev
         )
         self._ff.launch_tabulate(self.design_control, self.field_table)
+        self.place_finger_samples(self.field_table)
+        # Chunk spheres of the finger samples (finger frame) bound the chunks for culling; no gradient.
+        pts = self.finger_sample.numpy()
+        spheres = [chunk_spheres(pts[d, f], chunk) for d in range(len(control)) for f in range(2)]
+        shape = (len(control), 2, -1)
+        self.finger_chunk_center = wp.array(np.stack([c for c, _ in spheres]).reshape(*shape, 3).astype(np.float32),
+                                            dtype=wp.vec3, device=dev)
+        self.finger_chunk_radius = wp.array(np.stack([r for _, r in spheres]).reshape(shape).astype(np.float32),
+                                            dtype=float, device=dev)
+        sdfs = [object_sdf(o) for o in objects]
+        sizes = np.array([len(g[3]) for g in sdfs])
+        self.object_sdf_start = wp.array(np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32), dtype=int,
+                                         device=dev)
+        self.object_sdf_origin = wp.array(np.stack([g[0] for g in sdfs]), dtype=wp.vec3, device=dev)
+        self.object_sdf_spacing = wp.array(np.array([g[1] for g in sdfs], dtype=np.float32), dtype=float, device=dev)
+        self.object_sdf_dims = wp.array(np.stack([g[2] for g in sdfs]).astype(np.int32), dtype=wp.vec3i, device=dev)
+        self.sdf = wp.array(np.concatenate([g[3] for g in sdfs]).astype(np.float32), dtype=float, device=dev)
         cap = int(counts.max())
         if cap != self._point_capacity:
-            self.stick = tuple(wp.zeros((self.world_count, cap, self._fc.STICK_SLOTS), dtype=wp.vec3, device=dev) for _ in range(2))
+            self.buffers = tuple(
+                StepBuffers.zeros(self.world_count, cap, self.finger_sample_count, dev) for _ in range(2)
+            )
             self._point_capacity = cap
-        else:
-            for s in self.stick:
-                s.zero_()
+        for b in self.buffers:
+            for name in StepBuffers.FIELDS:
+                if name in ("stamp", "finger_stamp"):
+                    getattr(b, name).fill_(-2)
+                elif name != "hand":
+                    getattr(b, name).zero_()
+        self.contact_index = wp.zeros((self.world_count, cap), dtype=int, device=dev)
+        self.finger_contact_index = wp.zeros((self.world_count, 2, self.finger_sample_count), dtype=int, device=dev)
 
         per_trial = lambda a: a[o_idx, t_idx]  # noqa: E731
         mass = per_trial(scenario.mass)
@@ -165,83 +297,132 @@ class TrialSimulator:
         self.world_object.assign(o_idx)
         self.world_design.assign(d_idx)
         self.world_mu.fill_(trial.mu)
-        weight_sum = np.array([float(o.point_weight.sum()) for o in objects])[o_idx]
-        self.world_contact_scale.assign(
-            np.minimum(1.0, self.sim.max_stiffness_per_mass * mass / weight_sum).astype(np.float32)
-        )
+        sim = self.sim
+        stiffness = np.full(self.world_count, sim.contact_stiffness)
+        self.world_stiffness.assign(stiffness.astype(np.float32))
+        self.world_damping.assign((2.0 * sim.contact_damping_ratio * np.sqrt(stiffness * mass)).astype(np.float32))
+        self.world_slide_limit.assign(slide_limit(control, trial.max_slide)[d_idx].astype(np.float32))
+        self.world_finger_reach.assign(finger_reach(control)[d_idx].astype(np.float32))
         self.world_grip.fill_(trial.grip_force)
         self.world_hover_z.assign(per_trial(scenario.hover_z).astype(np.float32))
         self.world_grasp_z.assign(per_trial(scenario.grasp_z).astype(np.float32))
         self.world_difficulty.assign(per_trial(scenario.difficulty).astype(np.float32))
         hand0 = np.zeros((self.world_count, 3), dtype=np.float32)
         hand0[:, 2] = per_trial(scenario.hover_z)
-        self.hand_pos.assign(hand0)
-        for a in (self.hand_vel, self.slide, self.slide_vel, self.finger_force, self.step_index, self.rest_z,
-                  self.grasp, self.shake, self.nonfinite, self.penetration):
+        for b in self.buffers:
+            b.hand.assign(hand0)
+        for a in (self.rest_z, self.grasp, self.shake, self.nonfinite, self.penetration, self.hold_penetration):
             a.zero_()
         self.trial = trial
 
+    def place_finger_samples(self, field_table: wp.array) -> None:
+        """Finger-frame surface samples of every design from its field table (differentiable on a tape)."""
+        fs = self._fs
+        D = field_table.shape[0]
+        rg = field_table.requires_grad
+        S = self.finger_sample_count
+        self.finger_sample = wp.zeros((D, 2, S), dtype=wp.vec3, device=self.device, requires_grad=rg)
+        self.finger_normal = wp.zeros((D, 2, S), dtype=wp.vec3, device=self.device)
+        self.finger_weight = wp.zeros((D, 2, S), dtype=float, device=self.device, requires_grad=rg)
+        wp.launch(fs.place_finger_samples, dim=(D, 2, S), inputs=[field_table, *self.finger_template],
+                  outputs=[self.finger_sample, self.finger_normal, self.finger_weight], device=self.device)
+
     # ------------------------------------------------------------------------------------------------------
-    def _step(self, a: int, trial: TrialConfig) -> None:
-        """One step from state a to state 1 - a: contact, Newton integration, schedule."""
-        sim, fc, hs = self.sim, self._fc, self._hs
-        s_in, s_out = self.states[a], self.states[1 - a]
+    def step(self, state_in, state_out, buf_in: StepBuffers, buf_out: StepBuffers, sums: ContactSums,
+             field_table: wp.array | None = None, clear: bool = True) -> None:
+        """One step: contact (two passes), the implicit contact solve, Newton integration, then the hand,
+        slide and labels.
+
+        The one step function of both paths: ``run`` captures it with alternating buffers, and the
+        differentiable short-horizon simulation records it on a ``wp.Tape`` with a buffer set per step
+        (``field_table`` then is the taped table of the design being differentiated, and ``clear`` False:
+        its fresh accumulators are zero already, and zeroing them on the tape would zero their adjoints).
+        """
+        sim, trial, fc, hs, cs = self.sim, self.trial, self._fc, self._hs, self._cs
+        table = self.field_table if field_table is None else field_table
+        W, dev = self.world_count, self.device
+        if clear:
+            wp.launch(fc.clear_accumulators, dim=W, outputs=[
+                sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
+                sums.implicit_slide, sums.hand_implicit], device=dev)
+        contact_out = [sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
+                       sums.implicit_slide, sums.hand_implicit, self.penetration, self.hold_penetration]
         wp.launch(
-            fc.eval_finger_contact,
-            dim=fc.contact_launch_dim(self.world_count, self._point_capacity),
-            inputs=[
-                s_in.body_q, s_in.body_qd, self.world_object, self.world_design, self.world_mu, self.world_contact_scale,
-                self.object_point_start, self.object_point_count, self.object_radius,
-                self.point_position, self.point_weight, self.field_table,
-                self.hand_pos, self.hand_vel, self.slide, self.slide_vel, self.stick[a],
-                sim.contact_ke, sim.contact_kd, sim.contact_kt, sim.contact_kt_damp, trial.torsion_length, sim.dt,
-            ],
-            outputs=[self.stick[1 - a], s_in.body_f, self.finger_force, self.penetration],
-            device=self.device,
+            fc.eval_object_samples, dim=W,
+            inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                    self.world_stiffness, self.world_damping, self.world_finger_reach, buf_in.step,
+                    self.object_point_start, self.object_point_count, self.object_chunk_start, self.chunk_center,
+                    self.chunk_radius, self.point_position, self.point_weight, self.point_normal, table,
+                    buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel, buf_in.stick, buf_in.twist,
+                    buf_in.stamp, sim.friction_ratio, trial.torsion_length, sim.dt, self.contact_index],
+            outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out],
+            device=dev,
         )
-        self.solver.step(s_in, s_out, self.control, None, sim.dt)
         wp.launch(
-            hs.advance_schedule,
-            dim=self.world_count,
-            inputs=[
-                s_out.body_q, self.world_hover_z, self.world_grasp_z, self.world_difficulty, self.world_grip,
-                self.finger_force, sim.dt, trial.lift_height, trial.shake_amplitude, trial.max_slide,
-                trial.close_time, 2.0 * trial.finger_mass * sim.finger_inertia_scale, sim.drive_kp,
-                sim.drive_kd, trial.grasp_margin, trial.shake_radius, FINGER_DROP,
-            ],
-            outputs=[
-                self.step_index, self.slide, self.slide_vel, self.rest_z, self.hand_pos, self.hand_vel,
-                self.grasp, self.shake, self.nonfinite, self.finger_force, s_out.body_f,
-            ],
-            device=self.device,
+            fc.eval_finger_samples, dim=(W, 2),
+            inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                    self.world_stiffness, self.world_damping, buf_in.step, self.object_radius,
+                    self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
+                    self.sdf, self.finger_sample, self.finger_weight, self.finger_chunk_center,
+                    self.finger_chunk_radius, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
+                    buf_in.finger_stick, buf_in.finger_twist, buf_in.finger_stamp, sim.friction_ratio,
+                    trial.torsion_length, sim.dt, self.finger_contact_index],
+            outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
+            device=dev,
         )
+        wp.launch(
+            cs.solve_contact_step, dim=W,
+            inputs=[state_in.body_q, self.model.body_mass, self.model.body_inertia, self.world_grip,
+                    sums.finger_force, sums.implicit_mat, sums.implicit_vec, sums.implicit_slide, buf_in.step,
+                    buf_in.slide, buf_in.slide_vel, sim.dt, trial.max_slide, trial.close_time,
+                    2.0 * trial.finger_mass * sim.finger_inertia_scale, sim.drive_kp, sim.drive_kd, sums.wrench],
+            outputs=[state_in.body_f, sums.slide_dv], device=dev,
+        )
+        self.solver.step(state_in, state_out, self.control, None, sim.dt)
+        wp.launch(
+            hs.advance_schedule, dim=W,
+            inputs=[
+                state_out.body_q, self.world_hover_z, self.world_grasp_z, self.world_difficulty,
+                self.world_slide_limit, sums.slide_dv, sums.hand_force, sums.hand_implicit, buf_in.step,
+                buf_in.slide, buf_in.slide_vel, buf_in.hand, buf_in.hand_vel, sim.dt, trial.lift_height,
+                trial.shake_amplitude, trial.palm_mass + 2.0 * trial.finger_mass, sim.hand_kp, sim.hand_kv,
+                trial.hand_force_limit, trial.grasp_margin, trial.shake_radius, FINGER_DROP,
+            ],
+            outputs=[buf_out.step, buf_out.slide, buf_out.slide_vel, buf_out.hand, buf_out.hand_vel, self.rest_z,
+                     self.grasp, self.shake, self.nonfinite],
+            device=dev,
+        )
+
+    def _step(self, a: int) -> None:
+        """One step of the forward pass from state and buffers a to 1 - a."""
+        self.step(self.states[a], self.states[1 - a], self.buffers[a], self.buffers[1 - a], self.sums)
 
     def advance(self, steps: int) -> int:
         """Take ``steps`` steps of the loaded batch from its start, without graph capture; returns the index
-        (0 or 1) of the state that holds the result."""
+        (0 or 1) of the state and buffers that hold the result."""
         for i in range(steps):
-            self._step(i % 2, self.trial)
+            self._step(i % 2)
         return steps % 2
 
     @property
     def point_capacity(self) -> int:
-        """Surface points per world the contact buffers hold (the largest object of the loaded batch)."""
+        """Surface samples per world the contact buffers hold (the largest object of the loaded batch)."""
         return self._point_capacity
 
     def run(self, capture: bool = True, progress=None) -> float:
         """Simulate the loaded batch to the end of the trial; returns wall seconds."""
         steps = int(round(TRIAL_DURATION / self.sim.dt))
         if steps % 2:
-            raise ValueError(f"dt={self.sim.dt} gives an odd step count {steps}; choose dt dividing 1.5 ms steps")
-        trial = self.trial
+            raise ValueError(f"dt={self.sim.dt} gives an odd step count {steps} over {TRIAL_DURATION} s; choose a dt "
+                             "that divides 1.5 s")
         t0 = time.perf_counter()
         if capture:
             # Record the two-step cycle once (state 0 -> 1 -> 0) and replay it.
-            self._step(0, trial)
-            self._step(1, trial)
+            self._step(0)
+            self._step(1)
             with wp.ScopedCapture(device=self.device, force_module_load=False) as cap:
-                self._step(0, trial)
-                self._step(1, trial)
+                self._step(0)
+                self._step(1)
             for i in range(steps // 2 - 1):
                 wp.capture_launch(cap.graph)
                 if progress is not None and i % 50 == 0:
@@ -311,7 +492,7 @@ def run_trials(
     # On the CPU the per-step state of a few hundred worlds no longer fits in cache; consecutive chunks
     # of worlds, each simulated to the end, run ~25% faster than one sweep over all (see docs/benchmarks.md).
     chunk = layout.world_count if dev.is_cuda else min(layout.world_count, CPU_CHUNK_WORLDS)
-    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen")}
+    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen")}
     wall = 0.0
     for start in range(0, layout.world_count, chunk):
         sel = slice(start, min(start + chunk, layout.world_count))
@@ -325,6 +506,7 @@ def run_trials(
         out["shake"].append(sim.shake.numpy().copy())
         out["nonfinite"].append(sim.nonfinite.numpy().copy())
         out["pen"].append(sim.penetration.numpy().copy())
+        out["hold_pen"].append(sim.hold_penetration.numpy().copy())
     cat = {k: np.concatenate(v) for k, v in out.items()}
     q = cat["q"]
     grasp = layout.unflatten(cat["grasp"].astype(bool))
@@ -342,6 +524,7 @@ def run_trials(
         final_position=layout.unflatten(q[:, :3]),
         final_quat=layout.unflatten(q[:, 3:]),
         max_penetration=layout.unflatten(cat["pen"]),
+        hold_penetration=layout.unflatten(cat["hold_pen"]),
         nonfinite=nonfinite,
         scenario=scenario,
         wall_time=wall,

@@ -1,0 +1,89 @@
+"""Samples of each finger solid's whole surface, in the finger's own frame, from the design's field.
+
+Every face of a finger solid is sampled (docs/protocol.md, "Solid fingers"): the displaced inner face,
+the fingertip, both sides and the back. A template fixes each sample's face and its parameters once;
+``place_finger_samples`` turns the template into finger-frame points for every design through the
+field table, so the points (and the contact forces at them) are differentiable in the design.
+
+The finger frame: ``a`` [m] along the closing axis measured from the neutral inner face toward the
+object (the inner face is at a = h(v, w), the back at a = -thickness), ``v`` along y and ``w`` along z
+from the finger centre. A sample is stored as (a, v, w).
+"""
+
+import warp as wp
+
+from wgripper.gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH
+
+from .finger_field import lookup_finger_field
+
+FACE_INNER = 0
+FACE_TIP = 1
+FACE_SIDE_NEG = 2
+FACE_SIDE_POS = 3
+FACE_BACK = 4
+
+HALF_W = wp.constant(FINGER_WIDTH * 0.5)
+HALF_H = wp.constant(FINGER_HEIGHT * 0.5)
+THICKNESS = wp.constant(FINGER_THICKNESS)
+
+
+@wp.kernel
+def place_finger_samples(
+    # In:
+    field_table: wp.array4d[wp.vec3],
+    template_face: wp.array[int],
+    template_param: wp.array[wp.vec2],
+    template_area: wp.array[float],
+    # Out:
+    sample_out: wp.array3d[wp.vec3],
+    normal_out: wp.array3d[wp.vec3],
+    weight_out: wp.array3d[float],
+):
+    """Finger-frame sample points of every design and finger; dim (design_count, 2, sample_count).
+
+    template_face: the face of each sample (FACE_*), shape [S]; template_param: its two parameters
+        ((v, w) [m] on the inner face and back, (v, lambda) on the tip, (lambda, w) on the sides, lambda in
+        [0, 1] from back to inner face), shape [S]; template_area: the parameter cell's area [m^2] at
+        neutral thickness, shape [S].
+    sample_out: (a, v, w) [m], shape [design_count, 2, S]; normal_out: outward unit normal in the same
+        frame; weight_out: area weight [cm^2].
+    """
+    design, finger, i = wp.tid()
+    face = template_face[i]
+    prm = template_param[i]
+    area = template_area[i]
+    a = float(0.0)
+    v = float(0.0)
+    w = float(0.0)
+    n = wp.vec3(0.0)
+    if face == FACE_INNER:
+        v = prm[0]
+        w = prm[1]
+        hf = lookup_finger_field(field_table, design, finger, v, w)
+        a = hf[0]
+        n = wp.normalize(wp.vec3(1.0, -hf[1], -hf[2]))
+    elif face == FACE_TIP:
+        v = prm[0]
+        w = -HALF_H
+        hf = lookup_finger_field(field_table, design, finger, v, w)
+        a = -THICKNESS + prm[1] * (THICKNESS + hf[0])
+        area = area * (THICKNESS + hf[0]) / THICKNESS
+        n = wp.vec3(0.0, 0.0, -1.0)
+    elif face == FACE_BACK:
+        v = prm[0]
+        w = prm[1]
+        a = -THICKNESS
+        n = wp.vec3(-1.0, 0.0, 0.0)
+    else:
+        side = -1.0
+        if face == FACE_SIDE_POS:
+            side = 1.0
+        v = side * HALF_W
+        w = prm[1]
+        hf = lookup_finger_field(field_table, design, finger, v, w)
+        a = -THICKNESS + prm[0] * (THICKNESS + hf[0])
+        area = area * (THICKNESS + hf[0]) / THICKNESS
+        n = wp.vec3(0.0, side, 0.0)
+    sample_out[design, finger, i] = wp.vec3(a, v, w)
+    normal_out[design, finger, i] = n
+    weight_out[design, finger, i] = area * 1.0e4

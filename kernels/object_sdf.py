@@ -1,0 +1,88 @@
+"""Each object's signed distance on a regular grid, built once per object with Warp mesh queries.
+
+The finger-surface samples of ``finger_surface`` are tested against it: a finger point inside the
+object is pushed out along the object's own normal (the gradient of its distance), so a flat object
+face pressed on a finger's ridge moves along the face's normal (docs/protocol.md, "Contact").
+
+Grid values are the signed distance [m] (negative inside) at the nodes origin + spacing * (i, j, k),
+clamped to +-``SDF_BAND``; the grid is padded so every object point lies two cells inside it. Signs use
+the winding number, which is robust for meshes that are not quite closed.
+"""
+
+import warp as wp
+
+SDF_BAND = 0.02
+"""Distances are clamped to +-2 cm: only the band near the surface is ever looked up."""
+BAND = wp.constant(SDF_BAND)
+
+
+@wp.kernel
+def build_sdf(
+    # In:
+    mesh: wp.uint64,
+    origin: wp.vec3,
+    spacing: float,
+    dims: wp.vec3i,
+    # Out:
+    sdf_out: wp.array[float],
+):
+    """sdf_out[(i * ny + j) * nz + k] = signed distance [m] of node (i, j, k); dim (nx, ny, nz)."""
+    i, j, k = wp.tid()
+    p = origin + spacing * wp.vec3(float(i), float(j), float(k))
+    q = wp.mesh_query_point_sign_winding_number(mesh, p, BAND * 2.0)
+    d = BAND
+    if q.result:
+        closest = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+        d = wp.min(wp.length(p - closest), BAND)
+        if q.sign < 0.0:
+            d = -d
+    elif q.sign < 0.0:
+        d = -BAND
+    sdf_out[(i * dims[1] + j) * dims[2] + k] = d
+
+
+@wp.func
+def sdf_lookup(
+    sdf: wp.array[float],
+    start: int,
+    origin: wp.vec3,
+    spacing: float,
+    dims: wp.vec3i,
+    p: wp.vec3,
+):
+    """(signed distance [m], its gradient) at object-frame point p, trilinear; BAND outside the grid."""
+    g = (p - origin) / spacing
+    if g[0] < 0.0 or g[1] < 0.0 or g[2] < 0.0:
+        return BAND, wp.vec3(0.0)
+    i = int(g[0])
+    j = int(g[1])
+    k = int(g[2])
+    if i >= dims[0] - 1 or j >= dims[1] - 1 or k >= dims[2] - 1:
+        return BAND, wp.vec3(0.0)
+    fx = g[0] - float(i)
+    fy = g[1] - float(j)
+    fz = g[2] - float(k)
+    sy = dims[2]
+    sx = dims[1] * dims[2]
+    b = start + i * sx + j * sy + k
+    c000 = sdf[b]
+    c001 = sdf[b + 1]
+    c010 = sdf[b + sy]
+    c011 = sdf[b + sy + 1]
+    c100 = sdf[b + sx]
+    c101 = sdf[b + sx + 1]
+    c110 = sdf[b + sx + sy]
+    c111 = sdf[b + sx + sy + 1]
+    c00 = c000 * (1.0 - fz) + c001 * fz
+    c01 = c010 * (1.0 - fz) + c011 * fz
+    c10 = c100 * (1.0 - fz) + c101 * fz
+    c11 = c110 * (1.0 - fz) + c111 * fz
+    c0 = c00 * (1.0 - fy) + c01 * fy
+    c1 = c10 * (1.0 - fy) + c11 * fy
+    d = c0 * (1.0 - fx) + c1 * fx
+    gx = c1 - c0
+    gy = (c01 - c00) * (1.0 - fx) + (c11 - c10) * fx
+    gz = ((c001 - c000) * (1.0 - fy) + (c011 - c010) * fy) * (1.0 - fx) + (
+        (c101 - c100) * (1.0 - fy) + (c111 - c110) * fy
+    ) * fx
+    return d, wp.vec3(gx, gy, gz) / spacing

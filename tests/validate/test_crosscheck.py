@@ -1,0 +1,52 @@
+"""The cross-check report and the bootstrap over objects it uses."""
+
+import numpy as np
+import pytest
+
+from wgripper.stats import bootstrap_over_objects
+
+
+def test_bootstrap_is_seeded_paired_and_covers_the_mean():
+    x = np.random.default_rng(0).integers(0, 2, (12, 4)).astype(float)
+    m, lo, hi = bootstrap_over_objects(x, 2000, seed=1)
+    assert m == pytest.approx(x.mean()) and lo <= m <= hi
+    assert bootstrap_over_objects(x, 2000, seed=1) == (m, lo, hi)
+    # Leading axes share the resampling: the interval of x - x is exactly zero.
+    ms, los, his = bootstrap_over_objects(np.stack([x, x - x]), 500, seed=2)
+    assert ms.shape == (2,) and los[1] == his[1] == 0.0
+    # A constant is its own interval.
+    assert bootstrap_over_objects(np.full((3, 2), 0.5), 100) == (0.5, 0.5, 0.5)
+    # Objects, not trials, are the unit: identical objects give a zero-width interval even with nesting off.
+    same = np.tile(np.array([0.0, 1.0]), (6, 1))
+    _, lo2, hi2 = bootstrap_over_objects(same, 500, nested=False)
+    assert lo2 == hi2 == 0.5
+    with pytest.raises(ValueError, match="values"):
+        bootstrap_over_objects(np.zeros(4))
+
+
+def test_crosscheck_reports_labels_of_both_engines(bench):
+    pytest.importorskip("mujoco")
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.validate.crosscheck import crosscheck
+
+    space = DesignSpace()
+    objs = bench.objects[:2]
+    u = np.clip(space.neutral + np.random.default_rng(0).normal(0.0, 0.05, space.size), 0.0, 1.0)
+    rep = crosscheck(objs, u, 2, "design", difficulty=0.0, seed=0, nudge=1e-4, resamples=200)
+    assert len(rep["trials"]) == 4
+    row = rep["trials"][0]
+    assert row["object"] == objs[0].name and row["trial"] == 0
+    for k in ("flat", "designed"):
+        assert set(row[k]) == {"wgripper", "mujoco", "mujoco_nudged"}
+        assert set(row[k]["mujoco"]) == {"grasp", "shake"}
+        assert 0.0 <= rep["agreement"][k]["grasp"] <= 1.0
+        assert 0.0 <= rep["self_agreement"][k]["shake"] <= 1.0
+        for engine in ("wgripper", "mujoco"):
+            assert rep["success"][engine][k]["trials"] == 4
+    for engine in ("wgripper", "mujoco"):
+        g = rep["gain"][engine]
+        assert g["score_ci"][0] <= g["score"] <= g["score_ci"][1]
+    assert rep["finger_pieces"]["flat"]["pieces"] == [1, 1]
+    assert rep["finger_pieces"]["designed"]["max_deviation_mm"] <= 0.5
+    assert [o["representation"] for o in rep["objects"]] == ["hull", "hull"]
+    assert rep["timing"]["mujoco_trials_per_s"] > 0

@@ -1,0 +1,184 @@
+"""The MuJoCo reference engine: finger pieces, schedule, grasps, solid fingers, the cross-check report."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from scipy.spatial import ConvexHull  # noqa: E402
+
+from wgripper.config import get_preset  # noqa: E402
+from wgripper.gripper.design import (  # noqa: E402
+    FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, H_MAX, OPEN_GAP, DesignSpace, field,
+)
+from wgripper.sim.scenario import make_scenario  # noqa: E402
+from wgripper.validate import mujoco_ref as mr  # noqa: E402
+
+SPACE = DesignSpace()
+
+
+def _union_inner_x(pieces, v, w, inward):
+    """Innermost x of the union of convex pieces on the lines (v, w), in the canonical (finger 0) frame."""
+    best = np.full(v.shape, -np.inf)
+    for p in pieces:
+        q = p * np.array([inward, 1.0, 1.0])
+        inside = (v >= q[:, 1].min() - 1e-12) & (v <= q[:, 1].max() + 1e-12)
+        inside &= (w >= q[:, 2].min() - 1e-12) & (w <= q[:, 2].max() + 1e-12)
+        if inside.any():
+            eq = ConvexHull(q).equations
+            eq = eq[eq[:, 0] > 1e-9]
+            x = -(eq[:, 3][:, None] + eq[:, 1][:, None] * v[inside][None] + eq[:, 2][:, None] * w[inside][None])
+            best[inside] = np.maximum(best[inside], np.min(x / eq[:, 0][:, None], axis=0))
+    return best
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_random_design_pieces_match_field(seed):
+    control = SPACE.to_control(np.random.default_rng(seed).uniform(0.0, 1.0, SPACE.size))
+    rng = np.random.default_rng(100 + seed)
+    v = rng.uniform(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, 3000)
+    w = rng.uniform(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, 3000)
+    for finger, inward in ((0, 1.0), (1, -1.0)):
+        fp = mr.finger_pieces(control[finger], finger)
+        assert fp.box is None and fp.count > 1
+        assert fp.max_deviation <= mr.FIELD_TOLERANCE
+        # The cells tile the pad.
+        area = ((fp.cells[:, 1] - fp.cells[:, 0]) * (fp.cells[:, 3] - fp.cells[:, 2])).sum()
+        assert area == pytest.approx(FINGER_WIDTH * FINGER_HEIGHT, rel=1e-9)
+        # Independently of the builder's own check: the union's inner surface at random points.
+        x = _union_inner_x(fp.pieces, v, w, inward)
+        h = field(control[finger], v, w)[0]
+        assert np.abs(x - (FINGER_THICKNESS / 2 + h)).max() <= mr.FIELD_TOLERANCE + 1e-9
+        # The back face stays flat at the neutral back.
+        back = min(float((p[:, 0] * inward).min()) for p in fp.pieces)
+        assert back == pytest.approx(-FINGER_THICKNESS / 2)
+
+
+def test_flat_fingers_are_single_boxes():
+    control = SPACE.to_control(SPACE.neutral)
+    for finger in (0, 1):
+        fp = mr.finger_pieces(control[finger], finger)
+        assert fp.count == 1 and fp.box == (0.0, FINGER_THICKNESS / 2)
+        assert fp.max_deviation == 0.0
+
+
+def test_schedule_matches_wgripper_kernel():
+    import warp as wp
+
+    from wgripper.kernels import hand_schedule as hs
+
+    @wp.kernel
+    def eval_hand(times: wp.array[float], hover: float, grasp: float, lift: float, amp: float, d: float,
+                  pos_out: wp.array[wp.vec3], vel_out: wp.array[wp.vec3]):
+        i = wp.tid()
+        p, v = hs.hand_state(times[i], hover, grasp, lift, amp, d)
+        pos_out[i] = p
+        vel_out[i] = v
+
+    trial = get_preset("design").trial
+    t = np.arange(1500) * 0.002 + 0.0011  # off the phase boundaries, where float32 and float64 may disagree
+    hover, grasp, d = 0.17, 0.08, 0.75
+    pos = wp.zeros(len(t), dtype=wp.vec3, device="cpu")
+    vel = wp.zeros(len(t), dtype=wp.vec3, device="cpu")
+    wp.launch(eval_hand, dim=len(t), inputs=[wp.array(t.astype(np.float32), dtype=float, device="cpu"), hover, grasp,
+              trial.lift_height, trial.shake_amplitude, d], outputs=[pos, vel], device="cpu")
+    p, v, slide = mr.schedule_targets(t, hover, grasp, d, trial)
+    np.testing.assert_allclose(p, pos.numpy(), atol=2e-5)
+    np.testing.assert_allclose(v, vel.numpy(), atol=2e-4)
+    assert slide[t < 0.7].max() == 0.0 and slide[t > 0.7 + trial.close_time].min() == trial.max_slide
+
+
+@pytest.fixture(scope="module")
+def cube(bench):
+    return [bench.objects[0]]
+
+
+def test_flat_fingers_hold_a_cube_at_the_design_preset(cube):
+    preset = get_preset("design")
+    sc = make_scenario(cube, 3, preset.trial, 0.0, seed=0)
+    res = mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), preset)
+    assert res.grasp.shape == (1, 3)
+    assert res.grasp.all() and res.shake.all(), (res.grasp, res.shake)
+    assert not res.unstable.any()
+    lift = res.final_position[..., 2] - res.rest_z
+    np.testing.assert_allclose(lift, preset.trial.lift_height, atol=5e-3)
+    # PROTOCOL v2 "Contact": at most 1 mm deep during the hold.
+    assert res.hold_penetration.max() <= 1e-3
+    assert res.geometries[0].representation == "hull"
+
+
+def _facing_bumps():
+    control = np.zeros((2, 5, 5))
+    control[:, 1:4, 1:4] = H_MAX
+    return control
+
+
+def _offset_bumps():
+    # Finger 0 protrudes at v < 0 and finger 1 at v > 0 (v = world y for both): the bumps pass each other,
+    # so the fingers close further than if either finger's v were mirrored.
+    control = np.zeros((2, 5, 5))
+    control[0, :2] = H_MAX
+    control[1, 3:] = H_MAX
+    return control
+
+
+@pytest.mark.parametrize("make_control", [_facing_bumps, _offset_bumps])
+def test_protruding_fingers_meet_each_other(cube, make_control):
+    # Protrusions on both pads and no object between them (placed 30 cm aside): closing stops where they meet.
+    control = make_control()
+    preset = get_preset("design")
+    sc = make_scenario(cube, 1, preset.trial, 0.0, seed=0)
+    sc = dataclasses.replace(sc, position=sc.position + np.array([0.3, 0.0, 0.0]))
+    res = mr.run_mujoco_trials(cube, sc, control, preset)
+    assert all(f.box is None for f in res.fingers)
+    v, w = np.meshgrid(np.linspace(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, 81),
+                       np.linspace(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, 121), indexing="ij")
+    reach = (field(control[0], v, w)[0] + field(control[1], v, w)[0]).max()
+    expected = (OPEN_GAP - reach) / 2
+    assert expected < preset.trial.max_slide - 0.01
+    assert res.final_slide[0, 0] == pytest.approx(expected, abs=1.5e-3)
+    # The object, far aside, was left alone.
+    assert not res.grasp.any()
+
+
+def test_nudge_moves_every_pose_by_the_distance(cube):
+    from scipy.spatial.transform import Rotation
+
+    sc = make_scenario(cube, 4, get_preset("design").trial, 0.0, seed=0)
+    nd = mr.nudge_scenario(sc, 1e-4, 0.1, seed=3)
+    np.testing.assert_allclose(np.linalg.norm(nd.position - sc.position, axis=-1), 1e-4)
+    rel = Rotation.from_quat(nd.quat.reshape(-1, 4)) * Rotation.from_quat(sc.quat.reshape(-1, 4)).inv()
+    np.testing.assert_allclose(np.rad2deg(rel.magnitude()), 0.1, atol=1e-6)
+    assert np.array_equal(nd.mass, sc.mass)
+    again = mr.nudge_scenario(sc, 1e-4, 0.1, seed=3)
+    assert np.array_equal(again.position, nd.position)
+
+
+def test_non_convex_object_is_decomposed(tmp_path, monkeypatch):
+    pytest.importorskip("coacd")
+    import trimesh
+
+    from wgripper.objects.mesh import prepare
+
+    monkeypatch.setenv("WGRIPPER_CACHE", str(tmp_path))
+    a = trimesh.creation.box((0.06, 0.02, 0.02))
+    b = trimesh.creation.box((0.02, 0.02, 0.06))
+    b.apply_translation((0.02, 0.0, 0.02))
+    obj = prepare(trimesh.boolean.union([a, b], engine="manifold"), "L", 0, normalise=False, pose_mode="as_given")
+    geom = mr.object_geometry(obj, cache=False)
+    assert geom.representation == "coacd" and len(geom.parts) >= 2
+    assert geom.hull_excess > mr.CONVEX_TOLERANCE
+    mr.object_geometry(obj)
+    assert len(list((tmp_path / "coacd").glob("*.npz"))) == 1
+
+
+def test_bad_inputs_name_themselves(cube):
+    sc = make_scenario(cube, 1, get_preset("design").trial, 0.0, seed=0)
+    with pytest.raises(ValueError, match="control"):
+        mr.run_mujoco_trials(cube, sc, SPACE.neutral, "design")
+    with pytest.raises(ValueError, match="metres"):
+        mr.run_mujoco_trials(cube, sc, np.ones((2, 5, 5)), "design")
+    with pytest.raises(ValueError, match="scenario.position"):
+        mr.run_mujoco_trials(cube * 2, sc, SPACE.to_control(SPACE.neutral), "design")

@@ -1,0 +1,36 @@
+"""What every ``wgripper`` subcommand shares: the help formatter and the ``--device`` option."""
+
+from __future__ import annotations
+
+import argparse
+
+DEVICE_HELP = "device to simulate (Warp) and train (torch) on: cpu, cuda or cuda:N"
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` that shows each option's default exactly once.
+
+    argparse's own formatter appends "(default: ...)" to every option, even where the help already
+    names the default, where the default is None (an option whose real default comes from a config file)
+    and for on/off flags (``--no-mirror`` would read "(default: True)"). Here:
+    - a help text that already says "(default" is left as written;
+    - an on/off flag reads "(default: off)": the flag is not given unless asked for;
+    - an option whose default is None must say its default itself (a test walks every subcommand);
+    - required options and positional arguments have no default to show.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "(default" in text or "%(default)" in text or action.default is argparse.SUPPRESS:
+            return text
+        if isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction)):
+            return f"{text} (default: off)"
+        if action.required or not action.option_strings or action.default is None:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def add_device_argument(parser: argparse.ArgumentParser, default: str | None = "cpu", note: str = "") -> None:
+    """``--device``: where the command simulates or trains (the CPU unless asked)."""
+    help_text = DEVICE_HELP if default is not None else f"{DEVICE_HELP} (default: {note})"
+    parser.add_argument("--device", default=default, help=help_text)

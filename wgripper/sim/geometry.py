@@ -1,0 +1,147 @@
+"""Host-side contact geometry of a batch: object samples in chunks, object distance grids, the finger
+surface template, and where the two fingers meet.
+
+Everything here is computed once per object or per batch (never per step) and handed to the contact
+kernels (``wgripper.kernels.finger_contact``) as arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from ..gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, OPEN_GAP, field
+from ..objects.mesh import PreparedObject
+
+FINGER_SAMPLE_SPACING = 0.004
+"""Spacing of the finger-surface samples on the inner face, tip and sides [m]."""
+BACK_SAMPLE_SPACING = 0.005
+"""Spacing of the samples on the finger's back [m] (it only meets objects that reach around it)."""
+SDF_CELLS = 40
+"""Cells of an object's distance grid along its largest extent (spacing clamped to [1.5, 3] mm)."""
+
+
+def morton_order(p: np.ndarray) -> np.ndarray:
+    """Indices that sort points [N, 2 or 3] along a Morton (Z-order) curve, so runs are compact in space."""
+    lo, hi = p.min(0), p.max(0)
+    q = np.clip(((p - lo) / np.maximum(hi - lo, 1e-9) * 1023).astype(np.int64), 0, 1023)
+    code = np.zeros(len(p), dtype=np.int64)
+    dims = p.shape[1]
+    for bit in range(10):
+        for axis in range(dims):
+            code |= ((q[:, axis] >> bit) & 1) << (dims * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
+def chunk_spheres(p: np.ndarray, chunk: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding spheres (centres [C, 3], radii [C]) of consecutive runs of ``chunk`` points [N, 3]."""
+    n = len(p)
+    c = (n + chunk - 1) // chunk
+    pad = np.concatenate([p, np.repeat(p[-1:], c * chunk - n, axis=0)]).reshape(c, chunk, 3)
+    centres = 0.5 * (pad.min(1) + pad.max(1))
+    radii = np.linalg.norm(pad - centres[:, None], axis=2).max(1) + 1e-6
+    return centres, radii
+
+
+def chunked_samples(obj: PreparedObject, chunk: int) -> tuple[np.ndarray, ...]:
+    """An object's samples in Morton order with each chunk's bounding sphere, all in the object frame:
+    (points [P, 3] m, weights [P], normals [P, 3], chunk centres [C, 3] m, chunk radii [C] m)."""
+    order = morton_order(obj.points.astype(np.float64))
+    p = obj.points.astype(np.float64)[order]
+    centres, radii = chunk_spheres(p, chunk)
+    return p, obj.point_weight[order], obj.point_normal[order], centres, radii
+
+
+_SDF_CACHE: dict[tuple, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
+
+
+def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """The object's signed distance grid: (origin [3] m, spacing m, dims [3] int, values [nx*ny*nz] m).
+
+    Built with Warp mesh queries (``kernels.object_sdf.build_sdf``) and kept in memory per object.
+    """
+    from ..kernels.object_sdf import build_sdf
+
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()))
+    if key in _SDF_CACHE:
+        return _SDF_CACHE[key]
+    lo, hi = obj.vertices.min(0), obj.vertices.max(0)
+    spacing = float(np.clip((hi - lo).max() / SDF_CELLS, 0.0015, 0.003))
+    origin = lo - 2.0 * spacing
+    dims = (np.ceil((hi - lo) / spacing).astype(np.int32) + 5)
+    dev = wp.get_device(device)
+    mesh = wp.Mesh(
+        points=wp.array(obj.vertices.astype(np.float32), dtype=wp.vec3, device=dev),
+        indices=wp.array(obj.faces.astype(np.int32).ravel(), dtype=int, device=dev),
+        support_winding_number=True,
+    )
+    values = wp.zeros(int(np.prod(dims)), dtype=float, device=dev)
+    wp.launch(build_sdf, dim=tuple(int(d) for d in dims),
+              inputs=[mesh.id, wp.vec3(*origin.astype(np.float32)), spacing, wp.vec3i(*dims)],
+              outputs=[values], device=dev)
+    out = (origin.astype(np.float32), spacing, dims, values.numpy().copy())
+    if len(_SDF_CACHE) > 2048:
+        _SDF_CACHE.clear()
+    _SDF_CACHE[key] = out
+    return out
+
+
+def finger_template(chunk: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The finger-surface sample template: (face [S] int, parameters [S, 2], cell area [S] m^2).
+
+    Faces and parameters as ``kernels.finger_surface.place_finger_samples`` reads them; each face's
+    samples are in Morton order and each face starts on a chunk boundary, so chunks stay compact.
+    """
+    from ..kernels import finger_surface as fs
+
+    def grid(lo0, hi0, lo1, hi1, step0, step1):
+        n0 = max(2, int(round((hi0 - lo0) / step0)) + 1)
+        n1 = max(2, int(round((hi1 - lo1) / step1)) + 1)
+        a, b = np.meshgrid(np.linspace(lo0, hi0, n0), np.linspace(lo1, hi1, n1), indexing="ij")
+        return np.stack([a.ravel(), b.ravel()], 1), (hi0 - lo0) / (n0 - 1) * (hi1 - lo1) / (n1 - 1)
+
+    hw, hh, sp = FINGER_WIDTH / 2, FINGER_HEIGHT / 2, FINGER_SAMPLE_SPACING
+    lam_step = sp / FINGER_THICKNESS
+    faces = [
+        (fs.FACE_INNER, *grid(-hw, hw, -hh, hh, sp, sp)),
+        (fs.FACE_TIP, *grid(-hw, hw, 0.0, 1.0, sp, lam_step)),
+        (fs.FACE_SIDE_NEG, *grid(0.0, 1.0, -hh, hh, lam_step, sp)),
+        (fs.FACE_SIDE_POS, *grid(0.0, 1.0, -hh, hh, lam_step, sp)),
+        (fs.FACE_BACK, *grid(-hw, hw, -hh, hh, BACK_SAMPLE_SPACING, BACK_SAMPLE_SPACING)),
+    ]
+    kinds, params, areas = [], [], []
+    for kind, prm, cell in faces:
+        prm = prm[morton_order(prm)]
+        # Cells in parameter units on the tip and sides: scale lambda by the neutral thickness.
+        if kind in (fs.FACE_TIP, fs.FACE_SIDE_NEG, fs.FACE_SIDE_POS):
+            cell = cell * FINGER_THICKNESS
+        pad = (-len(prm)) % chunk
+        prm = np.concatenate([prm, np.repeat(prm[-1:], pad, axis=0)])
+        area = np.full(len(prm), cell)
+        area[len(prm) - pad:] = 0.0  # padding repeats the last sample with no weight
+        kinds.append(np.full(len(prm), kind))
+        params.append(prm)
+        areas.append(area)
+    return np.concatenate(kinds).astype(np.int32), np.concatenate(params), np.concatenate(areas)
+
+
+def finger_reach(control: np.ndarray) -> np.ndarray:
+    """The furthest either finger of each design reaches past its neutral plane toward the object [m]
+    (0 for a flat or recessed finger); control [m], shape [design_count, 2, 5, 5] -> [design_count].
+    Bernstein weights sum to one, so the field never exceeds its largest control height."""
+    return np.clip(control.reshape(len(control), -1).max(1), 0.0, None) + 1e-4
+
+
+def slide_limit(control: np.ndarray, max_slide: float) -> np.ndarray:
+    """Slide [m] at which the two inner faces of each design meet (the fingers collide), capped at
+    max_slide; control [m], shape [design_count, 2, 5, 5]; returns shape [design_count].
+
+    Both fingers span the same (v, w) pad, so they meet where h_left + h_right is largest, on the field
+    table's nodes (the samples the contact kernels interpolate).
+    """
+    from ..kernels.finger_field import TABLE_NV, TABLE_NW
+
+    v, w = np.meshgrid(np.linspace(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, TABLE_NV),
+                       np.linspace(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, TABLE_NW), indexing="ij")
+    reach = np.array([(field(c[0], v, w)[0] + field(c[1], v, w)[0]).max() for c in control])
+    return np.clip((OPEN_GAP - reach) / 2.0, 0.0, max_slide)

@@ -1,0 +1,202 @@
+"""Flat and designed fingers on the same trials in wgripper and in MuJoCo (docs/protocol.md, "Validation").
+
+Both engines replay one ``Scenario``; the report holds per-trial labels, per-trial agreement, the success of
+each design in each engine and the paired designed-minus-flat gain per engine with a bootstrap interval
+over objects. A gain that does not appear in the reference engine is not a gain. With ``nudge`` MuJoCo also
+replays slightly moved poses, which measures how far MuJoCo agrees with itself: labels of trials on the
+edge of success flip under any perturbation, so engine-vs-engine agreement is bounded by it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..config import Preset, get_preset
+from ..gripper.design import DesignSpace
+from ..objects.mesh import PreparedObject
+from ..sim.scenario import Scenario, make_scenario
+from ..stats import bootstrap_over_objects, success_table
+from .mujoco_ref import MujocoTrials, nudge_scenario, object_geometry, run_mujoco_trials
+
+log = logging.getLogger(__name__)
+
+DESIGNS = ("flat", "designed")
+
+
+def _agreement(g_a: np.ndarray, s_a: np.ndarray, g_b: np.ndarray, s_b: np.ndarray,
+               names: tuple[str, str] = ("wgripper", "mujoco")) -> dict:
+    """Per-trial agreement of two runs' labels (arrays [O, T], bool): the fraction of equal labels, and how
+    many trials only run a (``names[0]``) or only run b succeeded in."""
+    a, b = names
+    return {
+        "grasp": float((g_a == g_b).mean()),
+        "shake": float((s_a == s_b).mean()),
+        "both": float(((g_a == g_b) & (s_a == s_b)).mean()),
+        f"grasp_only_{a}": int((g_a & ~g_b).sum()),
+        f"grasp_only_{b}": int((~g_a & g_b).sum()),
+        f"shake_only_{a}": int((s_a & ~s_b).sum()),
+        f"shake_only_{b}": int((~s_a & s_b).sum()),
+    }
+
+
+def _gain(flat: dict, designed: dict, resamples: int, seed: int) -> dict:
+    """Paired designed - flat gain of score, grasp and shake, with bootstrap intervals over objects."""
+    keys = ("score", "grasp", "shake")
+    diff = np.stack([designed[k].astype(float) - flat[k].astype(float) for k in keys])
+    m, lo, hi = bootstrap_over_objects(diff, resamples, seed)
+    out = {}
+    for i, k in enumerate(keys):
+        out[k] = float(m[i])
+        out[f"{k}_ci"] = [float(lo[i]), float(hi[i])]
+    return out
+
+
+def _labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
+    return {"grasp": grasp, "shake": shake, "score": (grasp.astype(float) + shake.astype(float)) / 2.0}
+
+
+def crosscheck(
+    objects: Sequence[PreparedObject],
+    design: np.ndarray,
+    trials: int,
+    preset: str | Preset = "design",
+    difficulty: float = 1.0,
+    seed: int = 0,
+    *,
+    space: DesignSpace | None = None,
+    scenario: Scenario | None = None,
+    nudge: float = 0.0,
+    nudge_angle: float = 0.1,
+    resamples: int = 2000,
+    envs_per_model: int = 16,
+    device: str | None = None,
+    progress_fn: Callable[[str, int, int], None] | None = None,
+) -> dict:
+    """Run flat and designed fingers on the same trials in wgripper and MuJoCo and compare them.
+
+    Args:
+        objects: prepared objects.
+        design: the designed fingers' normalised design vector, shape [space.size].
+        trials: trials per object.
+        preset: preset name or ``Preset``.
+        difficulty: shake speed d [m/s] (presets with per-trial d, like `bench`, ignore it).
+        seed: seed of the scenario (when ``scenario`` is not given) and of the nudge and the bootstrap.
+        space: the design space of ``design`` (default: two independent fingers).
+        scenario: the initial conditions to replay, arrays [len(objects), trials, ...] (default drawn from seed).
+        nudge: if > 0, MuJoCo also replays every pose moved by this distance [m] and turned by ``nudge_angle``
+            [deg] in random directions, and the report gains MuJoCo-vs-MuJoCo agreement.
+        resamples: bootstrap resamples of the gain intervals (>= 2000 recommended).
+        envs_per_model: MuJoCo trials side by side in one model.
+        device: Warp device of the wgripper run.
+        progress_fn: called as progress_fn(stage, done, total) with stage 'mujoco:flat' etc.
+
+    Returns:
+        A JSON-ready dict: 'trials' (per-trial labels of every engine and design), 'agreement',
+        'success', 'gain', 'self_agreement' (with nudge), 'finger_pieces', 'objects', 'timing'.
+    """
+    from ..sim.trials import run_trials
+
+    space = space or DesignSpace()
+    u = space.validate(design, "design")
+    if u.ndim != 1:
+        raise ValueError(f"design must be one design vector of length {space.size}, got shape {u.shape}")
+    if not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    if not (isinstance(resamples, (int, np.integer)) and resamples >= 1):
+        raise ValueError(f"resamples must be a positive integer, got {resamples!r}")
+    p = get_preset(preset)
+    objects = list(objects)
+    if scenario is None:
+        scenario = make_scenario(objects, int(trials), p.trial, difficulty, seed)
+    vectors = {"flat": space.neutral, "designed": u}
+
+    t0 = time.perf_counter()
+    ours = run_trials(np.stack([vectors[k] for k in DESIGNS]), objects, int(trials), difficulty, p, seed=seed,
+                      design_space=space, device=device, scenario=scenario)
+    wg_wall = time.perf_counter() - t0
+    wg = {k: _labels(ours.grasp[i], ours.shake[i]) for i, k in enumerate(DESIGNS)}
+
+    t0 = time.perf_counter()
+    geometries = [object_geometry(o) for o in objects]
+    geometry_s = time.perf_counter() - t0
+
+    def replay(sc: Scenario, tag: str) -> dict[str, MujocoTrials]:
+        out = {}
+        for k in DESIGNS:
+            cb = None if progress_fn is None else (lambda done, total, s=f"{tag}:{k}": progress_fn(s, done, total))
+            out[k] = run_mujoco_trials(objects, sc, space.to_control(vectors[k]), p, envs_per_model=envs_per_model,
+                                       geometries=geometries, progress_fn=cb)
+        return out
+
+    mj_runs = replay(scenario, "mujoco")
+    mj = {k: _labels(r.grasp, r.shake) for k, r in mj_runs.items()}
+    nudged = None
+    if nudge > 0:
+        nudged_runs = replay(nudge_scenario(scenario, nudge, nudge_angle, seed), "mujoco_nudged")
+        nudged = {k: _labels(r.grasp, r.shake) for k, r in nudged_runs.items()}
+
+    rows = []
+    for o, obj in enumerate(objects):
+        for t in range(int(trials)):
+            row = {"object": obj.name, "trial": t, "difficulty": float(scenario.difficulty[o, t])}
+            for k in DESIGNS:
+                row[k] = {"wgripper": {"grasp": bool(wg[k]["grasp"][o, t]), "shake": bool(wg[k]["shake"][o, t])},
+                          "mujoco": {"grasp": bool(mj[k]["grasp"][o, t]), "shake": bool(mj[k]["shake"][o, t])}}
+                if nudged is not None:
+                    row[k]["mujoco_nudged"] = {"grasp": bool(nudged[k]["grasp"][o, t]),
+                                               "shake": bool(nudged[k]["shake"][o, t])}
+            rows.append(row)
+
+    def table(labels: dict) -> dict:
+        return success_table(labels["score"], labels["grasp"], labels["shake"])
+
+    report = {
+        "objects": [g.summary() for g in geometries],
+        "object_count": len(objects), "trials_per_object": int(trials), "seed": seed,
+        "difficulty": difficulty, "preset": p.name,
+        "trials": rows,
+        "agreement": {k: _agreement(wg[k]["grasp"], wg[k]["shake"], mj[k]["grasp"], mj[k]["shake"]) for k in DESIGNS},
+        "success": {"wgripper": {k: table(wg[k]) for k in DESIGNS}, "mujoco": {k: table(mj[k]) for k in DESIGNS}},
+        "gain": {
+            "wgripper": _gain(wg["flat"], wg["designed"], resamples, seed),
+            "mujoco": _gain(mj["flat"], mj["designed"], resamples, seed),
+            "resamples": int(resamples), "interval": "95% bootstrap over objects, trials nested",
+        },
+        "finger_pieces": {
+            k: {"pieces": [f.count for f in r.fingers],
+                "max_deviation_mm": max(f.max_deviation for f in r.fingers) * 1e3}
+            for k, r in mj_runs.items()
+        },
+        "mujoco_hold_penetration_mm": {
+            k: {"p95_grasped": (float(np.quantile(r.hold_penetration[r.grasp], 0.95)) * 1e3 if r.grasp.any() else None),
+                "max": float(r.hold_penetration.max()) * 1e3}
+            for k, r in mj_runs.items()
+        },
+        "mujoco_unstable_trials": {k: int(r.unstable.sum()) for k, r in mj_runs.items()},
+        "mujoco": mj_runs["flat"].info,
+    }
+    if nudged is not None:
+        report["nudge"] = {"distance_m": nudge, "angle_deg": nudge_angle}
+        report["self_agreement"] = {
+            k: _agreement(mj[k]["grasp"], mj[k]["shake"], nudged[k]["grasp"], nudged[k]["shake"],
+                          ("original", "nudged"))
+            for k in DESIGNS
+        }
+        report["success"]["mujoco_nudged"] = {k: table(nudged[k]) for k in DESIGNS}
+        report["gain"]["mujoco_nudged"] = _gain(nudged["flat"], nudged["designed"], resamples, seed)
+    n = int(ours.grasp[0].size)
+    mj_wall = sum(r.wall_time for r in mj_runs.values())
+    mj_setup = sum(r.setup_time for r in mj_runs.values())
+    report["timing"] = {
+        "wgripper_s": wg_wall, "wgripper_sim_s": ours.wall_time,
+        "wgripper_trials_per_s": 2 * n / ours.wall_time if ours.wall_time > 0 else None,
+        "object_geometry_s": geometry_s,
+        "mujoco_setup_s": mj_setup, "mujoco_sim_s": mj_wall,
+        "mujoco_trials_per_s": 2 * n / mj_wall if mj_wall > 0 else None,
+        "mujoco_trials_per_s_by_design": {k: r.trials_per_s for k, r in mj_runs.items()},
+    }
+    return report
