@@ -48,7 +48,7 @@ from wgripper.gripper.design import (
 )
 
 from .finger_field import lookup_finger_field
-from .object_sdf import sdf_lookup
+from .object_sdf import sdf_covers, sdf_lookup
 
 PAD_HALF_WIDTH = wp.constant(FINGER_WIDTH * 0.5)
 PAD_HALF_HEIGHT = wp.constant(FINGER_HEIGHT * 0.5)
@@ -338,7 +338,7 @@ def eval_object_samples(
     finger_slide: wp.array[float],
     finger_slide_vel: wp.array[float],
     stick_in: wp.array3d[wp.vec3],
-    twist_in: wp.array2d[wp.vec4],
+    twist_in: wp.array3d[float],
     stamp_in: wp.array2d[int],
     friction_ratio: float,
     torsion_length: float,
@@ -347,7 +347,7 @@ def eval_object_samples(
     contact_index: wp.array2d[int],
     # Out:
     stick_out: wp.array3d[wp.vec3],
-    twist_out: wp.array2d[wp.vec4],
+    twist_out: wp.array3d[float],
     stamp_out: wp.array2d[int],
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
@@ -455,13 +455,10 @@ def eval_object_samples(
         a = point_weight[j]
         d, nl, nr, npalm = pair_depths(field_table, design, p, feature, hand, slide)
         fresh = stamp_in[world, i] == step - 1
-        tw_prev = wp.vec4(0.0)
-        if fresh:
-            tw_prev = twist_in[world, i]
-        tw = wp.vec4(0.0)
         for pair in range(PAIR_COUNT):
             depth = d[pair]
             s_new = wp.vec3(0.0)
+            tw_new = float(0.0)
             if depth > 0.0:
                 n = wp.vec3(0.0, 0.0, 1.0)
                 v_surface = wp.vec3(0.0)
@@ -479,17 +476,19 @@ def eval_object_samples(
                     v_surface = hand_v
                 weight = a * depth / (s_pair[pair] + 1.0e-12)
                 stick_prev = wp.vec3(0.0)
+                tw_prev = float(0.0)
                 if fresh:
                     stick_prev = stick_in[world, i, pair]
+                    tw_prev = twist_in[world, i, pair]
                 # The gripper and floor do not spin, so the relative spin is the object's.
-                f, tau, s_f, tw_new, imp = pair_force(
-                    depth, n, v_p - v_surface, omega, stick_prev, tw_prev[pair], weight, mu, k, cd, kt, ct,
+                f, tau, s_f, tw_f, imp = pair_force(
+                    depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, mu, k, cd, kt, ct,
                     torsion_length, dt,
                 )
                 s_new = s_f
+                tw_new = tw_f
                 force += f
                 torque += wp.cross(r, f) + tau
-                tw[pair] = tw_new
                 a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
                     imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
                 if pair != PAIR_FLOOR:
@@ -501,7 +500,7 @@ def eval_object_samples(
                 elif pair == PAIR_RIGHT:
                     slide_force += f[0]
             stick_out[world, i, pair] = s_new
-        twist_out[world, i] = tw
+            twist_out[world, i, pair] = tw_new
         stamp_out[world, i] = step
 
     wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
@@ -548,6 +547,24 @@ def finger_sample_world(q: wp.vec3, finger: int, hand: wp.vec3, slide: float):
         sign = -1.0
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
     return wp.vec3(face_x + sign * q[0], hand[1] + q[1], hand[2] - PAD_DROP + q[2])
+
+
+@wp.func
+def finger_sample_depth(
+    X_inv: wp.transform,
+    q: wp.vec3,
+    sdf: wp.array[float],
+    start: int,
+    origin: wp.vec3,
+    spacing: float,
+    dims: wp.vec3i,
+):
+    """(depth [m] inside the object, 0 outside; its object-frame distance gradient) of world point q."""
+    phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
+    depth = float(0.0)
+    if phi < 0.0 and wp.length_sq(grad) > 1.0e-12:
+        depth = -phi
+    return depth, grad
 
 
 @wp.kernel
@@ -633,13 +650,16 @@ def eval_finger_samples(
         c_world = finger_sample_world(finger_chunk_center[design, finger, chunk], finger, hand, slide)
         radius = finger_chunk_radius[design, finger, chunk]
         if wp.length(c_world - com) < object_radius[obj] + radius:
-            d_c, g_c = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, c_world))
-            if d_c < radius:
+            # The chunk's centre decides only where the grid covers it (the grid ends a few mm past
+            # the object, and a chunk can reach in from beyond that).
+            c_obj = wp.transform_point(X_inv, c_world)
+            d_c, g_c = sdf_lookup(sdf, start, origin, spacing, dims, c_obj)
+            if d_c < radius or not sdf_covers(origin, spacing, dims, c_obj):
                 for i in range(chunk * CHUNK, wp.min(chunk * CHUNK + CHUNK, count)):
                     q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-                    d, g = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
-                    if d < 0.0:
-                        s_pair += -d * finger_weight[design, finger, i]
+                    d, g = finger_sample_depth(X_inv, q, sdf, start, origin, spacing, dims)
+                    if d > 0.0:
+                        s_pair += d * finger_weight[design, finger, i]
                         contact_index[world, finger, m] = i
                         m += 1
     if m == 0:
@@ -673,11 +693,10 @@ def eval_finger_samples(
     for c in range(m):
         i = contact_index[world, finger, c]
         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-        phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
+        depth, grad = finger_sample_depth(X_inv, q, sdf, start, origin, spacing, dims)
         s_new = wp.vec3(0.0)
         tw_new = float(0.0)
-        if wp.length_sq(grad) > 1.0e-12:
-            depth = -phi
+        if depth > 0.0:
             # The object is pushed against its outward normal at the finger point.
             n = -wp.normalize(wp.transform_vector(X, grad))
             r = q - com
@@ -712,6 +731,305 @@ def eval_finger_samples(
         wp.atomic_max(penetration_out, world, deepest)
         if in_hold:
             wp.atomic_max(hold_penetration_out, world, deepest)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The taped variants: one thread a sample (and pair), no loops, so Warp's adjoint is exact. Warp does not
+# differentiate through the loop-carried values of the fast kernels above (the contact list and S_p of
+# their first loop), so the differentiable short-horizon path launches these; they call the same
+# geometry and force functions, and ``tests/kernels/test_finger_contact.py`` holds the two variants equal.
+
+
+@wp.func
+def commit_contact(
+    world: int,
+    f: wp.vec3,
+    tau: wp.vec3,
+    imp: wp.vec3,
+    n: wp.vec3,
+    r: wp.vec3,
+    slide_sign: float,
+    gripper: bool,
+    depth: float,
+    dt: float,
+    in_hold: bool,
+    wrench_out: wp.array[wp.spatial_vector],
+    finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+    penetration_out: wp.array[float],
+    hold_penetration_out: wp.array[float],
+):
+    """Atomically add one contact (force f at lever r, torque tau, implicit weights imp along n) to its
+    world's accumulators; a ``gripper`` contact also reacts on the hand and (slide_sign) the slide."""
+    wp.atomic_add(wrench_out, world, wp.spatial_vector(f, wp.cross(r, f) + tau))
+    a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
+        imp, n, r, slide_sign, wp.mat33(), wp.mat33(), wp.mat33(), wp.vec3(0.0), wp.vec3(0.0), 0.0)
+    add_implicit(world, a_ll * dt, a_la * dt, a_aa * dt, a_ls * dt, a_as * dt, a_ss * dt, wp.vec3(0.0),
+                 implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
+    if gripper:
+        wp.atomic_add(finger_force_out, world, -slide_sign * f[0])
+        wp.atomic_add(hand_force_out, world, -f)
+        wp.atomic_add(hand_implicit_out, world, (imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)) * dt)
+        wp.atomic_max(penetration_out, world, depth)
+        if in_hold:
+            wp.atomic_max(hold_penetration_out, world, depth)
+
+
+@wp.kernel
+def tape_object_depth(
+    # In:
+    body_q: wp.array[wp.transform],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    object_point_start: wp.array[int],
+    object_point_count: wp.array[int],
+    point_position: wp.array[wp.vec3],
+    point_weight: wp.array[float],
+    point_normal: wp.array[wp.vec3],
+    field_table: wp.array4d[wp.vec3],
+    hand_pos: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    # Out:
+    pair_sum_out: wp.array[wp.vec4],
+):
+    """pair_sum_out[world] += a_i d_i per pair of object sample i; dim (world_count, capacity)."""
+    world, i = wp.tid()
+    obj = world_object[world]
+    if i < object_point_count[obj]:
+        j = object_point_start[obj] + i
+        p = wp.transform_point(body_q[world], point_position[j])
+        feature = wp.length_sq(point_normal[j]) < 0.5
+        d, nl, nr, npalm = pair_depths(field_table, world_design[world], p, feature, hand_pos[world],
+                                       finger_slide[world])
+        dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
+        wp.atomic_add(pair_sum_out, world, dp * point_weight[j])
+
+
+@wp.kernel
+def tape_object_forces(
+    # In:
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    world_mu: wp.array[float],
+    world_stiffness: wp.array[float],
+    world_damping: wp.array[float],
+    world_step: wp.array[int],
+    object_point_start: wp.array[int],
+    object_point_count: wp.array[int],
+    point_position: wp.array[wp.vec3],
+    point_weight: wp.array[float],
+    point_normal: wp.array[wp.vec3],
+    field_table: wp.array4d[wp.vec3],
+    hand_pos: wp.array[wp.vec3],
+    hand_vel: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    finger_slide_vel: wp.array[float],
+    pair_sum: wp.array[wp.vec4],
+    stick_in: wp.array3d[wp.vec3],
+    twist_in: wp.array3d[float],
+    stamp_in: wp.array2d[int],
+    friction_ratio: float,
+    torsion_length: float,
+    dt: float,
+    # Out:
+    stick_out: wp.array3d[wp.vec3],
+    twist_out: wp.array3d[float],
+    stamp_out: wp.array2d[int],
+    wrench_out: wp.array[wp.spatial_vector],
+    finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+    penetration_out: wp.array[float],
+    hold_penetration_out: wp.array[float],
+):
+    """``eval_object_samples`` for one (world, sample, pair) a thread; dim (world_count, capacity, 4)."""
+    world, i, pair = wp.tid()
+    obj = world_object[world]
+    step = world_step[world]
+    if i < object_point_count[obj]:
+        j = object_point_start[obj] + i
+        X = body_q[world]
+        hand = hand_pos[world]
+        slide = finger_slide[world]
+        p = wp.transform_point(X, point_position[j])
+        feature = wp.length_sq(point_normal[j]) < 0.5
+        d, nl, nr, npalm = pair_depths(field_table, world_design[world], p, feature, hand, slide)
+        depth = d[pair]
+        s_new = wp.vec3(0.0)
+        tw_new = float(0.0)
+        if depth > 0.0:
+            com = wp.transform_get_translation(X)
+            qd = body_qd[world]
+            omega = wp.spatial_bottom(qd)
+            r = p - com
+            v_p = wp.spatial_top(qd) + wp.cross(omega, r)
+            hand_v = hand_vel[world]
+            slide_v = finger_slide_vel[world]
+            n = wp.vec3(0.0, 0.0, 1.0)
+            v_surface = wp.vec3(0.0)
+            slide_sign = float(0.0)
+            if pair == PAIR_LEFT:
+                n = nl
+                v_surface = hand_v + wp.vec3(slide_v, 0.0, 0.0)
+                slide_sign = 1.0
+            elif pair == PAIR_RIGHT:
+                n = nr
+                v_surface = hand_v - wp.vec3(slide_v, 0.0, 0.0)
+                slide_sign = -1.0
+            elif pair == PAIR_PALM:
+                n = npalm
+                v_surface = hand_v
+            weight = point_weight[j] * depth / (pair_sum[world][pair] + 1.0e-12)
+            stick_prev = wp.vec3(0.0)
+            tw_prev = float(0.0)
+            if stamp_in[world, i] == step - 1:
+                stick_prev = stick_in[world, i, pair]
+                tw_prev = twist_in[world, i, pair]
+            k = world_stiffness[world]
+            cd = world_damping[world]
+            f, tau, s_f, tw_f, imp = pair_force(
+                depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, world_mu[world], k, cd,
+                k * friction_ratio, cd * friction_ratio, torsion_length, dt,
+            )
+            s_new = s_f
+            tw_new = tw_f
+            t = float(step) * dt
+            commit_contact(world, f, tau, imp, n, r, slide_sign, pair != PAIR_FLOOR, depth, dt,
+                           t >= HOLD_START and t <= HOLD_END, wrench_out, finger_force_out, hand_force_out,
+                           implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out,
+                           penetration_out, hold_penetration_out)
+        stick_out[world, i, pair] = s_new
+        twist_out[world, i, pair] = tw_new
+        stamp_out[world, i] = step
+
+
+@wp.kernel
+def tape_finger_depth(
+    # In:
+    body_q: wp.array[wp.transform],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    object_sdf_start: wp.array[int],
+    object_sdf_origin: wp.array[wp.vec3],
+    object_sdf_spacing: wp.array[float],
+    object_sdf_dims: wp.array[wp.vec3i],
+    sdf: wp.array[float],
+    finger_sample: wp.array3d[wp.vec3],
+    finger_weight: wp.array3d[float],
+    hand_pos: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    # Out:
+    finger_sum_out: wp.array2d[float],
+):
+    """finger_sum_out[world, finger] += a_i d_i of finger sample i; dim (world_count, 2, S)."""
+    world, finger, i = wp.tid()
+    obj = world_object[world]
+    design = world_design[world]
+    X = body_q[world]
+    q = finger_sample_world(finger_sample[design, finger, i], finger, hand_pos[world], finger_slide[world])
+    depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
+                                      object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
+    if depth > 0.0:
+        wp.atomic_add(finger_sum_out, world, finger, depth * finger_weight[design, finger, i])
+
+
+@wp.kernel
+def tape_finger_forces(
+    # In:
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    world_mu: wp.array[float],
+    world_stiffness: wp.array[float],
+    world_damping: wp.array[float],
+    world_step: wp.array[int],
+    object_sdf_start: wp.array[int],
+    object_sdf_origin: wp.array[wp.vec3],
+    object_sdf_spacing: wp.array[float],
+    object_sdf_dims: wp.array[wp.vec3i],
+    sdf: wp.array[float],
+    finger_sample: wp.array3d[wp.vec3],
+    finger_weight: wp.array3d[float],
+    hand_pos: wp.array[wp.vec3],
+    hand_vel: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    finger_slide_vel: wp.array[float],
+    finger_sum: wp.array2d[float],
+    stick_in: wp.array3d[wp.vec3],
+    twist_in: wp.array3d[float],
+    stamp_in: wp.array3d[int],
+    friction_ratio: float,
+    torsion_length: float,
+    dt: float,
+    # Out:
+    stick_out: wp.array3d[wp.vec3],
+    twist_out: wp.array3d[float],
+    stamp_out: wp.array3d[int],
+    wrench_out: wp.array[wp.spatial_vector],
+    finger_force_out: wp.array[float],
+    hand_force_out: wp.array[wp.vec3],
+    implicit_mat_out: wp.array2d[wp.mat33],
+    implicit_vec_out: wp.array2d[wp.vec3],
+    implicit_slide_out: wp.array[float],
+    hand_implicit_out: wp.array[wp.vec3],
+    penetration_out: wp.array[float],
+    hold_penetration_out: wp.array[float],
+):
+    """``eval_finger_samples`` for one (world, finger, sample) a thread; dim (world_count, 2, S)."""
+    world, finger, i = wp.tid()
+    obj = world_object[world]
+    design = world_design[world]
+    step = world_step[world]
+    X = body_q[world]
+    hand = hand_pos[world]
+    slide = finger_slide[world]
+    q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
+    depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
+                                      object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
+    s_new = wp.vec3(0.0)
+    tw_new = float(0.0)
+    if depth > 0.0:
+        slide_sign = 1.0
+        if finger == 1:
+            slide_sign = -1.0
+        com = wp.transform_get_translation(X)
+        qd = body_qd[world]
+        omega = wp.spatial_bottom(qd)
+        n = -wp.normalize(wp.transform_vector(X, grad))
+        r = q - com
+        v_finger = hand_vel[world] + wp.vec3(slide_sign * finger_slide_vel[world], 0.0, 0.0)
+        v_rel = wp.spatial_top(qd) + wp.cross(omega, r) - v_finger
+        weight = finger_weight[design, finger, i] * depth / (finger_sum[world, finger] + 1.0e-12)
+        stick_prev = wp.vec3(0.0)
+        twist_prev = float(0.0)
+        if stamp_in[world, finger, i] == step - 1:
+            stick_prev = stick_in[world, finger, i]
+            twist_prev = twist_in[world, finger, i]
+        k = world_stiffness[world]
+        cd = world_damping[world]
+        f, tau, s_f, tw_f, imp = pair_force(
+            depth, n, v_rel, omega, stick_prev, twist_prev, weight, world_mu[world], k, cd, k * friction_ratio,
+            cd * friction_ratio, torsion_length, dt,
+        )
+        s_new = s_f
+        tw_new = tw_f
+        t = float(step) * dt
+        commit_contact(world, f, tau, imp, n, r, slide_sign, True, depth, dt, t >= HOLD_START and t <= HOLD_END,
+                       wrench_out, finger_force_out, hand_force_out, implicit_mat_out, implicit_vec_out,
+                       implicit_slide_out, hand_implicit_out, penetration_out, hold_penetration_out)
+    stick_out[world, finger, i] = s_new
+    twist_out[world, finger, i] = tw_new
+    stamp_out[world, finger, i] = step
 
 
 @wp.kernel

@@ -42,6 +42,14 @@ def build_sdf(
 
 
 @wp.func
+def sdf_covers(origin: wp.vec3, spacing: float, dims: wp.vec3i, p: wp.vec3):
+    """Whether object-frame point p lies inside the grid (outside it ``sdf_lookup`` knows nothing)."""
+    g = (p - origin) / spacing
+    return (g[0] >= 0.0 and g[1] >= 0.0 and g[2] >= 0.0 and g[0] < float(dims[0] - 1) and g[1] < float(dims[1] - 1)
+            and g[2] < float(dims[2] - 1))
+
+
+@wp.func
 def sdf_lookup(
     sdf: wp.array[float],
     start: int,

@@ -112,7 +112,7 @@ class ShortHorizonSim:
             sim.place_finger_samples(table)
             for k in range(H):
                 # The same step function as the captured forward pass, with one buffer set per step.
-                sim.step(states[k], states[k + 1], buffers[k], buffers[k + 1], sums[k], field_table=table, clear=False)
+                sim.step(states[k], states[k + 1], buffers[k], buffers[k + 1], sums[k], field_table=table, differentiable=True)
             wp.launch(slip_loss, dim=W, inputs=[states[0].body_q, buffers[0].hand, states[H].body_q,
                                                 buffers[H].hand, weight, FINGER_DROP], outputs=[loss], device=dev)
         self._keep = (states, buffers, sums, table)  # alive for backward

@@ -94,7 +94,7 @@ class StepBuffers:
     stick: wp.array
     """Tangential stick displacement [m] per (world, sample, pair), shape [world_count, capacity, 4], vec3."""
     twist: wp.array
-    """Torsional twist [rad] per (world, sample), one per pair, shape [world_count, capacity], vec4."""
+    """Torsional twist [rad] per (world, sample, pair), shape [world_count, capacity, 4]."""
     finger_stick: wp.array
     """Stick displacement [m] per (world, finger, finger-surface sample), shape [world_count, 2, S], vec3."""
     finger_twist: wp.array
@@ -118,7 +118,7 @@ class StepBuffers:
         n = world_count
         return StepBuffers(
             step=wp.zeros(n, dtype=int, device=device), slide=z(n), slide_vel=z(n), hand=z(n, wp.vec3),
-            hand_vel=z(n, wp.vec3), stick=z((n, capacity, PAIRS), wp.vec3), twist=z((n, capacity), wp.vec4),
+            hand_vel=z(n, wp.vec3), stick=z((n, capacity, PAIRS), wp.vec3), twist=z((n, capacity, PAIRS)),
             finger_stick=z((n, 2, finger_samples), wp.vec3), finger_twist=z((n, 2, finger_samples)),
             stamp=wp.full((n, capacity), -2, dtype=int, device=device),
             finger_stamp=wp.full((n, 2, finger_samples), -2, dtype=int, device=device),
@@ -150,6 +150,10 @@ class ContactSums:
     """Implicit weight of the hand per axis [kg], shape [world_count], vec3."""
     slide_dv: wp.array
     """The slide's velocity change over the step [m/s], shape [world_count]."""
+    pair_sum: wp.array
+    """Taped path: S_p of the object samples' pairs (left, right, floor, palm) [m], shape [world_count], vec4."""
+    finger_sum: wp.array
+    """Taped path: S_p of each finger's surface samples [m], shape [world_count, 2]."""
 
     @staticmethod
     def zeros(world_count: int, device, requires_grad: bool = False) -> ContactSums:
@@ -159,7 +163,7 @@ class ContactSums:
         n = world_count
         return ContactSums(
             z(wp.spatial_vector), z(float), z(wp.vec3), z(wp.mat33, (n, 3)), z(wp.vec3, (n, 2)),
-            z(float), z(wp.vec3), z(float),
+            z(float), z(wp.vec3), z(float), z(wp.vec4), z(float, (n, 2)),
         )
 
 
@@ -329,47 +333,51 @@ class TrialSimulator:
 
     # ------------------------------------------------------------------------------------------------------
     def step(self, state_in, state_out, buf_in: StepBuffers, buf_out: StepBuffers, sums: ContactSums,
-             field_table: wp.array | None = None, clear: bool = True) -> None:
+             field_table: wp.array | None = None, differentiable: bool = False) -> None:
         """One step: contact (two passes), the implicit contact solve, Newton integration, then the hand,
         slide and labels.
 
         The one step function of both paths: ``run`` captures it with alternating buffers, and the
         differentiable short-horizon simulation records it on a ``wp.Tape`` with a buffer set per step
-        (``field_table`` then is the taped table of the design being differentiated, and ``clear`` False:
-        its fresh accumulators are zero already, and zeroing them on the tape would zero their adjoints).
+        (``field_table`` then is the taped table of the design being differentiated). ``differentiable``
+        launches the contact kernels' one-sample-a-thread variants, whose adjoint Warp computes exactly,
+        and leaves the accumulators unzeroed (a fresh set each step; zeroing on the tape would zero
+        their adjoints).
         """
         sim, trial, fc, hs, cs = self.sim, self.trial, self._fc, self._hs, self._cs
         table = self.field_table if field_table is None else field_table
         W, dev = self.world_count, self.device
-        if clear:
-            wp.launch(fc.clear_accumulators, dim=W, outputs=[
-                sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
-                sums.implicit_slide, sums.hand_implicit], device=dev)
         contact_out = [sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
                        sums.implicit_slide, sums.hand_implicit, self.penetration, self.hold_penetration]
-        wp.launch(
-            fc.eval_object_samples, dim=W,
-            inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
-                    self.world_stiffness, self.world_damping, self.world_finger_reach, buf_in.step,
-                    self.object_point_start, self.object_point_count, self.object_chunk_start, self.chunk_center,
-                    self.chunk_radius, self.point_position, self.point_weight, self.point_normal, table,
-                    buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel, buf_in.stick, buf_in.twist,
-                    buf_in.stamp, sim.friction_ratio, trial.torsion_length, sim.dt, self.contact_index],
-            outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out],
-            device=dev,
-        )
-        wp.launch(
-            fc.eval_finger_samples, dim=(W, 2),
-            inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
-                    self.world_stiffness, self.world_damping, buf_in.step, self.object_radius,
-                    self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
-                    self.sdf, self.finger_sample, self.finger_weight, self.finger_chunk_center,
-                    self.finger_chunk_radius, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
-                    buf_in.finger_stick, buf_in.finger_twist, buf_in.finger_stamp, sim.friction_ratio,
-                    trial.torsion_length, sim.dt, self.finger_contact_index],
-            outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
-            device=dev,
-        )
+        sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
+                  self.sdf, self.finger_sample, self.finger_weight]
+        if differentiable:
+            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out)
+        else:
+            wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:7], device=dev)
+            wp.launch(
+                fc.eval_object_samples, dim=W,
+                inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                        self.world_stiffness, self.world_damping, self.world_finger_reach, buf_in.step,
+                        self.object_point_start, self.object_point_count, self.object_chunk_start,
+                        self.chunk_center, self.chunk_radius, self.point_position, self.point_weight,
+                        self.point_normal, table, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
+                        buf_in.stick, buf_in.twist, buf_in.stamp, sim.friction_ratio, trial.torsion_length, sim.dt,
+                        self.contact_index],
+                outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out],
+                device=dev,
+            )
+            wp.launch(
+                fc.eval_finger_samples, dim=(W, 2),
+                inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                        self.world_stiffness, self.world_damping, buf_in.step, self.object_radius, *sdf_in,
+                        self.finger_chunk_center, self.finger_chunk_radius, buf_in.hand, buf_in.hand_vel,
+                        buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
+                        buf_in.finger_stamp, sim.friction_ratio, trial.torsion_length, sim.dt,
+                        self.finger_contact_index],
+                outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
+                device=dev,
+            )
         wp.launch(
             cs.solve_contact_step, dim=W,
             inputs=[state_in.body_q, self.model.body_mass, self.model.body_inertia, self.world_grip,
@@ -392,6 +400,33 @@ class TrialSimulator:
                      self.grasp, self.shake, self.nonfinite],
             device=dev,
         )
+
+    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, contact_out) -> None:
+        """The contact of ``step`` with the one-sample-a-thread kernels (exact adjoints)."""
+        sim, trial, fc, dev, W = self.sim, self.trial, self._fc, self.device, self.world_count
+        cap, S = self._point_capacity, self.finger_sample_count
+        obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
+                  self.point_normal, table]
+        wp.launch(fc.tape_object_depth, dim=(W, cap),
+                  inputs=[state_in.body_q, self.world_object, self.world_design, *obj_in, buf_in.hand, buf_in.slide],
+                  outputs=[sums.pair_sum], device=dev)
+        wp.launch(fc.tape_finger_depth, dim=(W, 2, S),
+                  inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in, buf_in.hand,
+                          buf_in.slide],
+                  outputs=[sums.finger_sum], device=dev)
+        common = [state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
+                  self.world_stiffness, self.world_damping, buf_in.step]
+        moving = [buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel]
+        friction = [sim.friction_ratio, trial.torsion_length, sim.dt]
+        wp.launch(fc.tape_object_forces, dim=(W, cap, fc.PAIRS),
+                  inputs=[*common, *obj_in, *moving, sums.pair_sum, buf_in.stick, buf_in.twist, buf_in.stamp,
+                          *friction],
+                  outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out], device=dev)
+        wp.launch(fc.tape_finger_forces, dim=(W, 2, S),
+                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, buf_in.finger_stick, buf_in.finger_twist,
+                          buf_in.finger_stamp, *friction],
+                  outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
+                  device=dev)
 
     def _step(self, a: int) -> None:
         """One step of the forward pass from state and buffers a to 1 - a."""
