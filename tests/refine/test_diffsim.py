@@ -11,10 +11,10 @@ from wgripper.refine.diffsim import DiffSimObjective, ShortHorizonSim, SlipSurro
 
 @pytest.fixture(scope="module")
 def short_sim(bench):
-    # Cube and cylinder, neutral-ish fingers, the lift window: every world is in contact.
-    # Two 2 ms steps: over longer windows stick-slip transitions make the objective too rough for
-    # finite differences to check (at 10 steps they change by 2x with the step size).
-    return ShortHorizonSim(bench.objects[:2], 1, 0.0, "design", seed=5, window="lift", horizon=2)
+    # Cube and cylinder, neutral-ish fingers, held at the start of the shake window. Two 2 ms steps: over
+    # longer windows stick-slip transitions make the objective too rough for finite differences to
+    # check (in the lift window at 4 steps the difference quotient moves by 20% with the step size).
+    return ShortHorizonSim(bench.objects[:2], 1, 0.0, "design", seed=5, window="shake", horizon=2)
 
 
 def test_gradient_matches_finite_differences_in_every_coefficient(short_sim):

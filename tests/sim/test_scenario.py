@@ -16,7 +16,7 @@ def chairs():
 
 
 def test_extent_placement_keeps_objects_between_the_fingers(chairs):
-    trial = get_preset("design").trial
+    trial = get_preset("design", placement="com").trial
     com = make_scenario(chairs, 8, trial, 1.0, seed=2)
     extent = make_scenario(chairs, 8, get_preset("design", placement="extent").trial, 1.0, seed=2)
     # Centred on the centre of mass, chairs (mass off the middle of their extent) often reach into a finger.

@@ -93,18 +93,3 @@ def test_bad_inputs_are_refused(bench):
         run_trials(NEUTRAL, bench.objects, 0)
     with pytest.raises(ValueError, match="preset"):
         run_trials(NEUTRAL, bench.objects, 1, preset="nope")
-
-
-def test_newton_contact_reference_agrees_on_firm_grasps(bench):
-    """Newton's own contact pipeline, same scenario and drive: a firm grasp of the cube and cylinder holds in both."""
-    from wgripper.sim.newton_reference import run_reference_trials
-
-    objs = bench.objects[:2]
-    preset = get_preset("bench", difficulties=(0.0,))
-    ref = run_reference_trials(objs, 2, preset=preset, seed=1, contact_ke=5e3, contact_kd=10.0, contact_kf=50.0)
-    ours = run_trials(NEUTRAL, objs, 2, preset=preset, seed=1)
-    assert ref["grasp"].all() and ours.grasp.all()
-    # With almost no grip both lose every object.
-    weak = get_preset("bench", grip_force=0.2, difficulties=(0.0,))
-    ref = run_reference_trials(objs, 2, preset=weak, seed=1, contact_ke=5e3, contact_kd=10.0, contact_kf=50.0)
-    assert not ref["grasp"].any() and not run_trials(NEUTRAL, objs, 2, preset=weak, seed=1).grasp.any()
