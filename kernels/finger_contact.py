@@ -162,6 +162,20 @@ def pair_depths(
 
 
 @wp.func
+def pair_surface(pair: int, nl: wp.vec3, nr: wp.vec3, npalm: wp.vec3, hand_v: wp.vec3, slide_v: float):
+    """(outward normal of the touched surface, its velocity [m/s], slide sign) of an object sample's pair:
+    the fingers move with the hand and their slide (+1 left, -1 right), the palm with the hand, the floor
+    not at all (normal +z)."""
+    if pair == PAIR_LEFT:
+        return nl, hand_v + wp.vec3(slide_v, 0.0, 0.0), 1.0
+    if pair == PAIR_RIGHT:
+        return nr, hand_v - wp.vec3(slide_v, 0.0, 0.0), -1.0
+    if pair == PAIR_PALM:
+        return npalm, hand_v, 0.0
+    return wp.vec3(0.0, 0.0, 1.0), wp.vec3(0.0), 0.0
+
+
+@wp.func
 def box_gap(q: wp.vec3, lo: wp.vec3, hi: wp.vec3):
     """Distance [m] from q to the axis-aligned box [lo, hi] (0 inside)."""
     d = wp.vec3(
@@ -460,20 +474,7 @@ def eval_object_samples(
             s_new = wp.vec3(0.0)
             tw_new = float(0.0)
             if depth > 0.0:
-                n = wp.vec3(0.0, 0.0, 1.0)
-                v_surface = wp.vec3(0.0)
-                slide_sign = float(0.0)
-                if pair == PAIR_LEFT:
-                    n = nl
-                    v_surface = hand_v + wp.vec3(slide_v, 0.0, 0.0)
-                    slide_sign = 1.0
-                elif pair == PAIR_RIGHT:
-                    n = nr
-                    v_surface = hand_v - wp.vec3(slide_v, 0.0, 0.0)
-                    slide_sign = -1.0
-                elif pair == PAIR_PALM:
-                    n = npalm
-                    v_surface = hand_v
+                n, v_surface, slide_sign = pair_surface(pair, nl, nr, npalm, hand_v, slide_v)
                 weight = a * depth / (s_pair[pair] + 1.0e-12)
                 stick_prev = wp.vec3(0.0)
                 tw_prev = float(0.0)
@@ -874,20 +875,7 @@ def tape_object_forces(
             v_p = wp.spatial_top(qd) + wp.cross(omega, r)
             hand_v = hand_vel[world]
             slide_v = finger_slide_vel[world]
-            n = wp.vec3(0.0, 0.0, 1.0)
-            v_surface = wp.vec3(0.0)
-            slide_sign = float(0.0)
-            if pair == PAIR_LEFT:
-                n = nl
-                v_surface = hand_v + wp.vec3(slide_v, 0.0, 0.0)
-                slide_sign = 1.0
-            elif pair == PAIR_RIGHT:
-                n = nr
-                v_surface = hand_v - wp.vec3(slide_v, 0.0, 0.0)
-                slide_sign = -1.0
-            elif pair == PAIR_PALM:
-                n = npalm
-                v_surface = hand_v
+            n, v_surface, slide_sign = pair_surface(pair, nl, nr, npalm, hand_v, slide_v)
             weight = point_weight[j] * depth / (pair_sum[world][pair] + 1.0e-12)
             stick_prev = wp.vec3(0.0)
             tw_prev = float(0.0)

@@ -118,10 +118,12 @@ class SimConfig:
     1e5 N/m, 15 N presses 0.15 mm deep."""
     contact_damping_ratio: float = 0.3
     """Normal damping c = 2 * ratio * sqrt(k * mass) [1]."""
-    friction_ratio: float = 0.3
-    """Tangential stick stiffness and damping over the normal ones [1]. At 1.0 a cylinder rolled by one
-    finger on the floor went unstable at dt = 2 ms (the stick springs' weights change every step and are
-    taken implicitly only to first order); 0.3 is stable and still sticks within 0.1 mm under 5 N."""
+    friction_ratio: float = 0.1
+    """Tangential stick stiffness and damping over the normal ones [1]. The stick springs' weights change
+    every step and are taken implicitly only to first order: at 0.3, 29 of 720 chair trials went
+    non-finite at dt = 2 ms, at 0.1 none (``scripts/health_check.py``); a 5 N load still sticks within
+    0.5 mm.
+    """
     hand_kp: float = 20000.0
     """Hand position-drive stiffness per axis [N/m] (then clamped to TrialConfig.hand_force_limit)."""
     hand_kv: float = 219.0

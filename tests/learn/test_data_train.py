@@ -8,9 +8,10 @@ from wgripper.learn.train import TrainConfig, load_model, train
 
 
 @pytest.fixture(scope="module")
-def small_dataset(tmp_path_factory):
+def small_dataset(tmp_path_factory, device):
     out = tmp_path_factory.mktemp("gen")
-    meta = generate_dataset(DatasetConfig(families=("mugs",), designs=8, objects_per_family=10, workers=1), out)
+    meta = generate_dataset(DatasetConfig(families=("mugs",), designs=8, objects_per_family=10, workers=1,
+                                          device=device), out)
     return out, meta
 
 
@@ -31,9 +32,9 @@ def test_dataset_columns_and_splits(small_dataset):
     assert saved["protocol_version"] == PROTOCOL_VERSION and saved["design_space"]["grid"] == [5, 5]
 
 
-def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path):
+def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path, torch_device):
     out, _ = small_dataset
-    rep = train(TrainConfig(epochs=1, hidden=16, steps=1), out, tmp_path / "m", progress=False)
+    rep = train(TrainConfig(epochs=1, hidden=16, steps=1), out, tmp_path / "m", progress=False, device=torch_device)
     assert {"new_gripper", "new_object"} <= set(rep["metrics"])
     model, cfg = load_model(tmp_path / "m")
     assert cfg.hidden == 16 and (tmp_path / "m" / "curves.png").is_file()
@@ -50,31 +51,32 @@ def test_missing_dataset_is_a_clear_error(tmp_path):
         load_columns(tmp_path)
 
 
-def test_resumed_training_continues_exactly(small_dataset, tmp_path):
+def test_resumed_training_continues_exactly(small_dataset, tmp_path, torch_device):
     import torch
 
     out, _ = small_dataset
     cfg = TrainConfig(epochs=3, hidden=16, steps=1)
-    straight = train(cfg, out, tmp_path / "a", progress=False)
-    part = train(cfg, out, tmp_path / "b", progress=False, stop_after=1)
+    straight = train(cfg, out, tmp_path / "a", progress=False, device=torch_device)
+    part = train(cfg, out, tmp_path / "b", progress=False, stop_after=1, device=torch_device)
     assert part["stopped_after"] == 1
-    resumed = train(cfg, out, tmp_path / "b", progress=False, resume=True)
+    resumed = train(cfg, out, tmp_path / "b", progress=False, resume=True, device=torch_device)
     assert [h["train_loss"] for h in resumed["history"]] == [h["train_loss"] for h in straight["history"]]
     a, _ = load_model(tmp_path / "a")
     b, _ = load_model(tmp_path / "b")
     assert all(torch.equal(p, q) for p, q in zip(a.state_dict().values(), b.state_dict().values()))
     with pytest.raises(ValueError, match="another config"):
-        train(TrainConfig(epochs=4, hidden=16, steps=1), out, tmp_path / "b", progress=False, resume=True)
+        train(TrainConfig(epochs=4, hidden=16, steps=1), out, tmp_path / "b", progress=False, resume=True,
+              device=torch_device)
 
 
-def test_dataset_gathers_logged_trials_of_a_run(tmp_path):
+def test_dataset_gathers_logged_trials_of_a_run(tmp_path, device):
     from wgripper.search.design_run import BUDGETS, DesignRunConfig, run_design
 
     run = tmp_path / "run"
-    run_design(DesignRunConfig(dataset="boxes", dataset_count=5, seed=1, workers=1, search=BUDGETS["tiny"]), run,
-               evaluate=False)
+    run_design(DesignRunConfig(dataset="boxes", dataset_count=5, seed=1, workers=1, search=BUDGETS["tiny"],
+                               device=device), run, evaluate=False)
     meta = generate_dataset(DatasetConfig(families=("boxes",), designs=4, objects_per_family=5, workers=1,
-                                          logs_per_run=10), tmp_path / "d", runs=[run])
+                                          logs_per_run=10, device=device), tmp_path / "d", runs=[run])
     data = load_columns(tmp_path / "d")
     assert meta["rows"] == 4 * 5 + 10 and meta["logged_rows"] == 10
     logged = data["design_id"] == -1

@@ -9,10 +9,11 @@ from wgripper.learn.train import metrics, roc_auc
 
 
 def _inputs(u, objects):
-    pad = torch.tensor(pad_samples(4, 6))
+    pad = torch.tensor(pad_samples(4, 6), device=u.device)
     fingers = finger_cloud(u, DesignSpace(), pad)
     pts = torch.cat([fingers, objects], 1)
-    flags = torch.tensor(np.concatenate([finger_flags(24), np.full(objects.shape[1], FLAG_OBJECT)])).expand(len(u), -1)
+    flags = torch.tensor(np.concatenate([finger_flags(24), np.full(objects.shape[1], FLAG_OBJECT)]),
+                         device=u.device).expand(len(u), -1)
     return pts, flags
 
 
@@ -26,29 +27,30 @@ def test_grid_edges_and_attention_rows_sum_to_one():
 
 
 @pytest.mark.parametrize("point_pool", [True, False])
-def test_gen_prediction_gradient_reaches_the_design_and_matches_fd(point_pool):
+def test_gen_prediction_gradient_reaches_the_design_and_matches_fd(point_pool, torch_device):
     torch.manual_seed(0)
-    model = GEN(hidden=16, steps=2, point_pool=point_pool).double()
+    model = GEN(hidden=16, steps=2, point_pool=point_pool).double().to(torch_device)
     space = DesignSpace()
     rng = np.random.default_rng(0)
     u0 = rng.uniform(0.2, 0.8, (1, space.size))
-    obj = torch.tensor(rng.normal(0, 0.02, (1, 30, 3)))
-    d = torch.tensor([0.5], dtype=torch.float64)
+    obj = torch.tensor(rng.normal(0, 0.02, (1, 30, 3)), device=torch_device)
+    d = torch.tensor([0.5], dtype=torch.float64, device=torch_device)
 
     def success(u):
         pts, fl = _inputs(u, obj)
         return torch.sigmoid(model(pts.double(), fl, d)).sum()
 
-    u = torch.tensor(u0, requires_grad=True)
+    u = torch.tensor(u0, device=torch_device, requires_grad=True)
     success(u).backward()
-    g = u.grad.numpy()[0]
+    g = u.grad.cpu().numpy()[0]
     assert np.abs(g).max() > 0
     eps = 1e-3
     for k in (0, 13, 27, 44):
         up, um = u0.copy(), u0.copy()
         up[0, k] += eps
         um[0, k] -= eps
-        fd = (success(torch.tensor(up)).item() - success(torch.tensor(um)).item()) / (2 * eps)
+        fd = (success(torch.tensor(up, device=torch_device)).item()
+              - success(torch.tensor(um, device=torch_device)).item()) / (2 * eps)
         assert abs(fd - g[k]) <= 1e-3 * max(1.0, abs(fd)) + 1e-5, (k, fd, g[k])
 
 

@@ -50,7 +50,7 @@ def test_missing_column_and_file(tmp_path):
     assert COLUMNS[0] == "design"
 
 
-def test_adapt_moves_only_the_nodes(tmp_path):
+def test_adapt_moves_only_the_nodes(tmp_path, torch_device):
     import torch
 
     from wgripper.learn.train import TrainConfig, build_model, load_model, save_model
@@ -62,7 +62,7 @@ def test_adapt_moves_only_the_nodes(tmp_path):
     rows = [_row(object=f"mugs/{i % 5:03d}", grasp=int(g), shake=int(g and s)) for i, (g, s) in
             enumerate(zip(rng.random(24) < 0.7, rng.random(24) < 0.5))]
     write_real_log(tmp_path / "real.csv", rows)
-    rep = adapt(tmp_path / "m", tmp_path / "real.csv", tmp_path / "a", steps=5, holdout=0.25)
+    rep = adapt(tmp_path / "m", tmp_path / "real.csv", tmp_path / "a", steps=5, holdout=0.25, device=torch_device)
     assert rep["adapt_rows"] == 18 and rep["holdout_rows"] == 6
     before, _ = load_model(tmp_path / "m")
     after, _ = load_model(tmp_path / "a")

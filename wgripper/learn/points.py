@@ -5,7 +5,8 @@ Frame: the pinch frame, origin at the pinch centre at grasp time (midpoint betwe
 
 Finger points come from ``kernels.finger_points`` through ``FingerPoints``, a torch.autograd.Function:
 the control heights and the output points are shared between Warp and torch (``wp.from_torch`` /
-``wp.to_torch``, no copies), and backward runs the kernel's adjoint on a Warp tape.
+``wp.to_torch``, no copies), the input is kept with ``ctx.save_for_backward``, backward launches the
+kernel's adjoint, and on CUDA both run on torch's current stream (``wp.stream_from_torch``).
 """
 
 from __future__ import annotations
@@ -31,32 +32,51 @@ def pad_samples(nv: int = 8, nw: int = 12) -> np.ndarray:
 
 
 class FingerPoints(torch.autograd.Function):
-    """control [D, 2, 5, 5] (torch, metres) -> finger points [D, 2 S, 3] in the pinch frame."""
+    """control [D, 2, 5, 5] (torch, metres) -> finger points [D, 2 S, 3] in the pinch frame.
+
+    Warp's torch-interop pattern (``warp/examples/core/example_torch.py``): the input tensor is kept with
+    ``ctx.save_for_backward`` (so autograd catches an in-place change before backward), Warp sees it
+    through ``wp.from_torch`` (shared memory, no copy), and backward launches the kernel's adjoint
+    explicitly. On CUDA both launches go on the current torch stream; on the CPU there is no stream.
+    """
 
     @staticmethod
     def forward(ctx, control: torch.Tensor, pad_vw: torch.Tensor) -> torch.Tensor:
         from ..kernels import finger_points
         from ..util import quiet_warp
 
-        quiet_warp()  # idempotent; device_from_torch needs the runtime
-        device = wp.device_from_torch(control.device)
-        ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32, requires_grad=True)
-        ctx.pad = wp.from_torch(pad_vw.float().contiguous(), dtype=wp.vec2)
+        quiet_warp()  # idempotent; from_torch needs the runtime
+        ctx.save_for_backward(control)
         D, S = control.shape[0], pad_vw.shape[0]
-        ctx.points = wp.zeros((D, 2 * S, 1), dtype=wp.vec3, device=device, requires_grad=True)
-        ctx.tape = wp.Tape()
-        with ctx.tape:
+        with _torch_stream(control):
+            ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32)
+            ctx.pad = wp.from_torch(pad_vw.detach().float().contiguous(), dtype=wp.vec2)
+            ctx.points = wp.zeros((D, 2 * S, 1), dtype=wp.vec3, device=ctx.control.device)
             finger_points.launch_sample(ctx.control, ctx.pad, ctx.points)
         return wp.to_torch(ctx.points).reshape(D, 2 * S, 3)
 
     @staticmethod
     def backward(ctx, grad_points: torch.Tensor):
+        from ..kernels import finger_points
+
+        (control,) = ctx.saved_tensors  # PyTorch's version check of the input
         D, P, _ = grad_points.shape
-        ctx.points.grad = wp.from_torch(grad_points.float().contiguous().reshape(D, P, 1, 3), dtype=wp.vec3)
-        ctx.tape.backward()
-        grad = wp.to_torch(ctx.control.grad).clone()
-        ctx.tape.zero()
-        return grad, None
+        adj_control = torch.zeros(control.shape, dtype=torch.float32, device=control.device)
+        with _torch_stream(grad_points):
+            wp_adj_control = wp.from_torch(adj_control, dtype=wp.float32)
+            wp_adj_pad = wp.zeros_like(ctx.pad)  # the pad samples get no gradient; a buffer to write to
+            wp_adj_points = wp.from_torch(grad_points.float().contiguous().reshape(D, P, 1, 3), dtype=wp.vec3)
+            wp.launch(finger_points.sample_finger_points, dim=(D, P), inputs=[ctx.control, ctx.pad],
+                      outputs=[ctx.points], adj_inputs=[wp_adj_control, wp_adj_pad], adj_outputs=[wp_adj_points],
+                      device=ctx.control.device, adjoint=True)
+        return adj_control, None
+
+
+def _torch_stream(tensor: torch.Tensor) -> wp.ScopedStream:
+    """Warp launches on the current torch stream of ``tensor``'s CUDA device; a no-op on the CPU."""
+    if tensor.is_cuda:
+        return wp.ScopedStream(wp.stream_from_torch(tensor.device))
+    return wp.ScopedStream(None)
 
 
 def finger_cloud(u: torch.Tensor, space: DesignSpace, pad_vw: torch.Tensor) -> torch.Tensor:

@@ -372,7 +372,7 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
         "next_p": state.curriculum.p, "best": float(pop_scores.max()), "mean": pop_success,
         "cma_mean": mean_score, "incumbent": state.incumbent_score,
         "grasp_mean": float(res.grasp[:-2].mean()), "shake_mean": float(res.shake[:-2].mean()),
-        "sigma": float(es.sigma),
+        "sigma": float(es.sigma), "nonfinite": int(res.nonfinite.sum()),
         "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
     }, trial_log
 
@@ -478,7 +478,16 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
         "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
         method: success_table(res.score[1], res.grasp[1], res.shake[1]),
         "gain": {"score": gain, "score_ci": [lo, hi]},
+        "nonfinite": {"neutral": int(res.nonfinite[0].sum()), method: int(res.nonfinite[1].sum())},
+        "hold_penetration_mm": {
+            name: _p95(res.hold_penetration[k][res.grasp[k]]) for k, name in enumerate(("neutral", method))
+        },
     }
+
+
+def _p95(depth: np.ndarray) -> float | None:
+    """95th percentile of contact depths [m] in mm, None if there are none."""
+    return float(np.percentile(depth, 95) * 1000.0) if depth.size else None
 
 
 def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | None = None,
