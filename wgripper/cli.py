@@ -41,10 +41,13 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--count", type=int, default=None, help="only the first COUNT objects (default: all)")
     o.add_argument("--out", default=None, help="PNG path (default: DATASET.png in the working directory)")
     o.add_argument("--seed", type=int, default=0, help="dataset seed")
+    o.add_argument("--units", default=None, choices=["mm", "m"], help="a folder's meshes at true scale in these "
+                   "units, as 'design --units' reads them (default: normalised)")
 
     e = sub.add_parser("evaluate", help="success of one design on datasets (table + JSON)", formatter_class=fmt)
     e.add_argument("--design", default="neutral", help="'neutral', a design JSON, or a run directory (then its "
-                   "placement, target difficulty and design space are used unless given here)")
+                   "placement, target difficulty, design space and friction are used unless given here, and "
+                   "its own object folder is scaled and weighed as the run's)")
     e.add_argument("--dataset", required=True, help="comma-separated dataset names or folders ('all' = every built-in)")
     e.add_argument("--split", default="test", choices=["train", "test", "all"], help="which objects")
     e.add_argument("--count", type=int, default=None, help="only the first COUNT objects of each dataset (default: all)")
@@ -111,10 +114,10 @@ def _dispatch(args: argparse.Namespace) -> int:
 
 
 def _cmd_objects(args: argparse.Namespace) -> int:
-    from .objects.datasets import load_dataset
+    from .objects.parts import NORMALISED, load_objects
     from .objects.render import render_grid
 
-    objs = load_dataset(args.dataset, seed=args.seed, count=args.count)
+    objs = load_objects(args.dataset, units=args.units or NORMALISED, seed=args.seed, count=args.count)
     for o, split in zip(objs.objects, objs.split):
         ext = (o.vertices.max(0) - o.vertices.min(0)) * 100
         print(f"{o.name:24s} {split:5s} mass {o.mass * 1000:6.1f} g  extent {ext[0]:5.1f} x {ext[1]:5.1f} x {ext[2]:5.1f} cm  poses {len(o.poses)}")
@@ -130,6 +133,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .config import PROTOCOL_VERSION, get_preset
     from .gripper.io import design_protocol_version, load_design
     from .objects.datasets import BUILTIN, load_dataset
+    from .objects.parts import HELD_OUT_SAME_PARTS, SMALL_FOLDER, load_objects
     from .provenance import require_current
     from .search.design_run import CONFIG, load_run_config
     from .sim.executor import BatchRequest, evaluate_with_progress, make_executor
@@ -141,21 +145,32 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     check_device("--device", args.device)
     todo = "evaluate a design made under this version (or the neutral fingers)"
     run = Path(args.design) if (Path(args.design) / CONFIG).is_file() else None
+    cfg = None
     if run is not None:
         cfg = load_run_config(run, todo)
-        preset_name, placement, difficulty = cfg.preset, cfg.placement, cfg.curriculum.target
+        preset_name, difficulty = cfg.preset, cfg.curriculum.target
+        overrides = cfg.physics_overrides()  # placement, friction, mass bounds
     else:
         require_current(design_protocol_version(args.design), f"design {args.design}", todo)
-        preset_name, placement, difficulty = "design", None, 1.0
+        preset_name, difficulty, overrides = "design", 1.0, {}
     design, space = load_design(args.design)
     preset_name = args.preset or preset_name
-    placement = args.placement or placement
+    if args.placement:
+        overrides["placement"] = args.placement
     difficulty = difficulty if args.difficulty is None else args.difficulty
-    preset = get_preset(preset_name, **({"placement": placement} if placement else {}))
+    preset = get_preset(preset_name, **overrides)
     names = list(BUILTIN) if args.dataset == "all" else [n for n in args.dataset.split(",") if n]
     sets = []
     for name in names:  # every dataset is loaded and checked before any simulation
-        objs = load_dataset(name, count=args.count).subset(args.split)
+        if cfg is not None and name == cfg.dataset:  # the run's own objects, at the run's scale and mass
+            objs = load_objects(name, units=cfg.units, mass=cfg.mass, density=cfg.density, count=args.count)
+        else:
+            objs = load_dataset(name, count=args.count)
+        if args.split == "test" and len(objs) < SMALL_FOLDER:  # none held out: new poses of the same parts
+            log.info("%s: %d objects, none held out; evaluating %s", name, len(objs), HELD_OUT_SAME_PARTS)
+            objs = objs.subset("all")
+        else:
+            objs = objs.subset(args.split)
         if len(objs) == 0:
             raise ValueError(f"dataset {name} has no {args.split} objects (count={args.count})")
         sets.append((name, objs))
@@ -183,6 +198,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         bar.close()
     out = Path(args.out or "evaluate.json")
     write_json(out, {"design": str(args.design), "preset": preset.name, "placement": preset.trial.placement,
+                     "mu": preset.trial.mu, "grip_force": preset.trial.grip_force,
                      "difficulty": difficulty, "split": args.split, "trials_per_object": args.trials,
                      "seed": args.seed, "protocol_version": PROTOCOL_VERSION, "design_space": space.describe(),
                      "datasets": table})

@@ -34,3 +34,40 @@ def test_robustness_of_a_tiny_batch_pairs_the_same_trials():
         assert row["gain"]["score"] == pytest.approx(row["es"]["score"] - row["neutral"]["score"])
     assert block["conditions"][1]["mu"] == 0.8 and block["conditions"][2]["grip_force"] == pytest.approx(10.5)
     assert len(format_robustness(block, "es")) == 4
+
+
+def test_a_tiny_run_of_two_true_scale_parts_reports_robustness_and_what_was_held_out(tmp_path):
+    import json
+
+    import trimesh
+
+    from wgripper.objects.parts import HELD_OUT_SAME_PARTS
+    from wgripper.search.design_run import BUDGETS, DesignRunConfig, EvalConfig, run_design
+
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    trimesh.creation.box((40.0, 30.0, 60.0)).export(parts / "a.stl")
+    trimesh.creation.box((50.0, 35.0, 45.0)).export(parts / "b.stl")
+    cfg = DesignRunConfig(dataset=str(parts), units="mm", mass=0.15, mu=0.6, seed=3, workers=1,
+                          search=BUDGETS["tiny"], evaluation=EvalConfig(trials_per_object=1))
+    stages = []
+    summary = run_design(cfg, tmp_path / "run", finish_fn=lambda stage, done, total: stages.append(stage))
+    assert summary["held_out"] == HELD_OUT_SAME_PARTS and summary["test_objects"] == 2
+    block = summary["robustness"]
+    assert block["nominal"]["mu"] == 0.6 and block["seed"] == summary["seed"]
+    assert [r["name"] for r in block["conditions"]] == [c.name for c in CONDITIONS]
+    for row in block["conditions"]:
+        assert row["neutral"]["trials"] == row["cl"]["trials"] == 2
+        assert row["gain"]["score"] == pytest.approx(row["cl"]["score"] - row["neutral"]["score"])
+    assert "robustness" in stages
+    saved = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert saved["robustness"]["conditions"][0]["mu"] == 0.3 and saved["held_out"] == HELD_OUT_SAME_PARTS
+    assert (tmp_path / "run" / "fingers" / "solids.png").stat().st_size > 0
+    assert DesignRunConfig.from_toml(tmp_path / "run" / "config.toml") == cfg
+    # evaluate of the run on its own folder: the run's scale, mass and friction; the two parts, new poses.
+    from wgripper.cli import main
+
+    assert main(["evaluate", "--design", str(tmp_path / "run"), "--dataset", str(parts), "--trials", "1",
+                 "--out", str(tmp_path / "e.json")]) == 0
+    evaluated = json.loads((tmp_path / "e.json").read_text())
+    assert evaluated["mu"] == 0.6 and evaluated["datasets"][str(parts)]["trials"] == 2

@@ -8,7 +8,8 @@ import argparse
 def add_export_parser(sub) -> None:
     from ..cli_common import HelpFormatter
 
-    e = sub.add_parser("export", help="write watertight, checked finger meshes (mm)", formatter_class=HelpFormatter)
+    e = sub.add_parser("export", help="write watertight, checked finger meshes (mm) and pictures of them",
+                       formatter_class=HelpFormatter)
     e.add_argument("source", nargs="?", default=None, help="a run directory or a design .json file "
                    "(default: none; give SOURCE or --design)")
     e.add_argument("--design", default=None, help="'neutral' or a design file, instead of SOURCE (default: none)")
@@ -34,5 +35,6 @@ def cmd_export(args: argparse.Namespace) -> int:
         print(f"{side:5s}: volume {r['volume_mm3']['value']:.0f} mm^3, min wall {r['min_wall_mm']['value']:.2f} mm, "
               f"deviation from simulated field {r['inner_surface_deviation_mm']['value']:.3f} mm")
     print(f"closing travel used by protrusions: {report['assembly']['closed_overlap_mm3']['touch_gap_mm']:.1f} mm")
-    print(f"{'all checks passed' if report['pass'] else 'CHECKS FAILED (written with --force)'}; wrote {args.out}")
+    print(f"{'all checks passed' if report['pass'] else 'CHECKS FAILED (written with --force)'}; wrote {args.out} "
+          f"(meshes, checks.json, fingers.png, solids.png)")
     return 0

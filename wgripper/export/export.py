@@ -1,4 +1,6 @@
-"""Writing a design's fingers to printable files, with the check report and a preview picture."""
+"""Writing a design's fingers to printable files, with the check report and two pictures: ``fingers.png``
+(the simulated fields, the paper's Figure 3) and ``solids.png`` (the written solids with their mount, read
+back from the files)."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ from ..gripper.design import DesignSpace, field, pad_grid
 from ..util import atomic_write_bytes, write_json
 from .checks import ExportCheckError, failures, run_checks
 from .fingers import MOUNTS, build_fingers
+from .solids import render_solids
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +30,8 @@ def export_design(
     force: bool = False,
     name: str = "design",
 ) -> dict:
-    """Build, check and write both fingers of design ``u``; returns the check report.
+    """Build, check and write both fingers of design ``u``, ``fingers.png`` and ``solids.png``; returns the
+    check report.
 
     A failed check raises ExportCheckError naming the check and where, unless ``force``; the report
     (checks.json) is written either way so the failure can be inspected.
@@ -53,6 +57,8 @@ def export_design(
         for side, mesh in (("left", left), ("right", right)):
             atomic_write_bytes(out / f"{name}_{side}.{fmt}", mesh.export(file_type=fmt))
     render_comparison(control, space, out / "fingers.png")
+    render_solids(out, out / "solids.png", name=name,
+                  title=f"{name}: exported solids with the {m.name} mount, read back from the files (mm)")
     return report
 
 

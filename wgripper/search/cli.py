@@ -18,6 +18,17 @@ def add_design_parser(sub) -> None:
     src.add_argument("--dataset", default=None, help="built-in dataset (default: fruits, or the --config file's)")
     src.add_argument("--objects", default=None, help="a folder of meshes to design for, instead of --dataset "
                      "(default: none)")
+    d.add_argument("--units", default=None, choices=["mm", "m"],
+                   help="the --objects meshes are at true scale in these units: nothing is rescaled, and a part "
+                   "that cannot fit the open gripper is refused (default: normalised to the research "
+                   "protocol's sizes, or the --config file's)")
+    weight = d.add_mutually_exclusive_group()
+    weight.add_argument("--mass", type=float, default=None, metavar="KG",
+                        help="mass of every part [kg] (default: from the density)")
+    weight.add_argument("--density", type=float, default=None, metavar="KG_PER_M3",
+                        help="density of the parts [kg/m^3] (default: 500, or the --config file's)")
+    d.add_argument("--mu", type=float, default=None, help="friction of object-finger and object-floor contact "
+                   "(default: the preset's, 0.5, or the --config file's)")
     d.add_argument("--out", required=True, help="run directory")
     d.add_argument("--budget", default=None, choices=["tiny", "small", "default", "large"],
                    help="search budget preset (default: default, or the --config file's search table)")
@@ -41,6 +52,8 @@ def add_design_parser(sub) -> None:
                    help="override the budget's generation count (default: the budget's)")
     d.add_argument("--count", type=int, default=None, help="use only the first COUNT objects of the dataset "
                    "(default: all)")
+    d.add_argument("--no-robustness", action="store_true", help="skip judging both fingers at mu 0.3 / 0.8 and "
+                   "0.7 / 1.3 x grip force after the held-out evaluation")
     d.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     add_device_argument(d, default=None, note="cpu, or the --config file's")
     d.set_defaults(func=cmd_design)
@@ -76,6 +89,16 @@ def build_config(args: argparse.Namespace):
         kw.setdefault("executor", "ray")
     if args.device is not None:
         kw["device"] = args.device
+    if args.units is not None:
+        kw["units"] = args.units
+    if args.mass is not None:  # one of the two replaces the other, whichever the --config file gave
+        kw["mass"], kw["density"] = args.mass, None
+    if args.density is not None:
+        kw["density"], kw["mass"] = args.density, None
+    if args.mu is not None:
+        kw["mu"] = args.mu
+    if args.no_robustness:
+        kw["evaluation"] = dataclasses.replace(cfg.evaluation, robustness=False)
     search = cfg.search if args.budget is None else BUDGETS[args.budget]
     if args.generations is not None:
         search = dataclasses.replace(search, generations=args.generations)
@@ -125,12 +148,20 @@ def cmd_design(args: argparse.Namespace) -> int:
             b.close()
     if summary.get("finished") is False:
         return 0
+    from .robustness import format_robustness
+
     m = summary["method"]
+    n = summary["test_objects"]
+    print(f"held out: {summary.get('held_out', 'test objects')} ({n} object{'s' * (n != 1)} x "
+          f"{summary['trials_per_object']} trials each)")
     for name in ("neutral", m):
         row = summary[name]
         print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
               f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
     g = summary["gain"]
     print(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] on the same trials")
+    if "robustness" in summary:
+        print("robustness, the same held-out trials:")
+        print("\n".join(format_robustness(summary["robustness"], m)))
     print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
     return 0

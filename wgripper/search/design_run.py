@@ -16,10 +16,11 @@ Run directory:
     checkpoint.pkl       our own state (CMA-ES, RNG, curriculum, incumbent); pickle of our own objects only
     trials/gen_NNNN.npz  every simulated trial of a generation, by column (design, object, pose, d, labels)
     best_design.json     the incumbent design vector
-    fingers/             its left and right fingers as STL (mm), checks.json and fingers.png
+    fingers/             its left and right fingers as STL (mm), checks.json, fingers.png and solids.png
     fitness.png, curriculum.png
     summary.json         final held-out evaluation of neutral and designed fingers (and the paired gain),
-                         with the protocol version and design space
+                         what the held-out trials are ("held_out"), the same trials at other friction and
+                         grip force ("robustness", ``robustness.py``), the protocol version and design space
     heldout_tN.json      optional re-evaluation with N trials per object (``reevaluate``)
 """
 
@@ -44,7 +45,7 @@ from ..config import (
 )
 from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
-from ..objects.datasets import load_dataset
+from ..objects.parts import NORMALISED, check_part_options, held_out_kind, load_objects, mass_bounds
 from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
 from ..stats import normal_ci, success_table
 from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
@@ -101,9 +102,14 @@ class EvalConfig:
     fewer give intervals too wide to tell designs apart."""
     seed_offset: int = 7919
     """Added to the run seed for the held-out trials (new poses, new seeds)."""
+    robustness: bool = True
+    """Also judge both fingers on the same held-out trials at mu 0.3 and 0.8 and at 0.7 x and 1.3 x the grip
+    force (``wgripper.search.robustness``; summary.json "robustness")."""
 
     def __post_init__(self) -> None:
         check_positive_int("eval.trials_per_object", self.trials_per_object)
+        if not isinstance(self.robustness, bool):
+            raise ValueError(f"eval.robustness must be true or false, got {self.robustness!r}")
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,17 @@ class DesignRunConfig:
 
     dataset: str = "fruits"
     """Built-in dataset name or a folder of meshes."""
+    units: str = NORMALISED
+    """How a folder's meshes are scaled: 'normalised' (docs/protocol.md, "Objects": each mesh rescaled to
+    fit the gripper, as for the built-in families), or 'mm' / 'm' (true scale: the mesh coordinates are in
+    those units, nothing is rescaled, and a part that cannot fit the open gripper is refused)."""
+    mass: float | None = None
+    """Mass of every part [kg], unclamped; None: from ``density``."""
+    density: float | None = None
+    """Density of the parts [kg/m^3]; None: the protocol's 500. Normalised objects' density masses are
+    clamped to [0.05, 0.5] kg as the protocol asks; true-scale parts' are not."""
+    mu: float | None = None
+    """Friction coefficient of object-finger and object-floor contact; None: the preset's (0.5 for 'design')."""
     dataset_count: int = 0
     """Use only the first N objects of the dataset (0 = all)."""
     seed: int = 0
@@ -144,10 +161,24 @@ class DesignRunConfig:
         if not isinstance(self.dataset_count, int) or self.dataset_count < 0:
             raise ValueError(f"dataset_count must be >= 0, got {self.dataset_count!r}")
         check_device("device", self.device)
+        check_part_options(self.units, self.mass, self.density, self.dataset)
+        if self.preset == "bench" and (self.mass is not None or self.density is not None):
+            raise ValueError("mass and density apply to the 'design' preset; 'bench' draws its masses from "
+                             "U(0.1, 0.3) kg")
+
+    def physics_overrides(self) -> dict:
+        """The TrialConfig fields this run sets on its preset: placement, friction ``mu`` where given, and
+        mass bounds that keep a true-scale part's or a given mass unclamped."""
+        over: dict = {"placement": self.placement}
+        if self.mu is not None:
+            over["mu"] = self.mu
+        if self.preset == "design" and (self.units != NORMALISED or self.mass is not None):
+            over["mass_min"], over["mass_max"] = mass_bounds(self.units, self.mass)
+        return over
 
     def protocol(self) -> Preset:
-        """The run's preset with its placement."""
-        return get_preset(self.preset, placement=self.placement)
+        """The run's preset with its placement, friction and mass bounds."""
+        return get_preset(self.preset, **self.physics_overrides())
 
     def design_space(self) -> DesignSpace:
         """The space the run searches (``search.mirrored``)."""
@@ -207,13 +238,17 @@ class RunState:
 
 
 def run_objects(cfg: DesignRunConfig):
-    """(train, test) objects of a run's dataset; test falls back to train when the dataset has none."""
-    objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None)
+    """(train, test) objects of a run's dataset, scaled and weighed as the run says (``units``, ``mass``,
+    ``density``). A dataset of fewer than 5 objects has no test object under the every-fifth split; test
+    is then the training objects, judged on new poses (the held-out seed), and ``held_out_kind`` says so."""
+    objs = load_objects(cfg.dataset, units=cfg.units, mass=cfg.mass, density=cfg.density,
+                        count=cfg.dataset_count or None, seed=0)
     train, test = objs.subset("train"), objs.subset("test")
     if len(train) == 0:
         raise ValueError(f"dataset {cfg.dataset} has no training objects")
     if len(test) == 0:
-        log.warning("dataset %s has no test objects; evaluating on training objects", cfg.dataset)
+        log.info("dataset %s has %d objects, none held out: judging on new poses of the same parts",
+                 cfg.dataset, len(train))
         test = train
     return train, test
 
@@ -316,7 +351,15 @@ def run_design(
     state = select_final(cfg, state, train, preset, space, progress=stage("final selection"))
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
-    summary = final_evaluation(cfg, state, test, preset, space, progress=stage("held-out evaluation"))
+    summary = final_evaluation(cfg, state, test, preset, space, progress=stage("held-out evaluation"),
+                               held_out=held_out_kind(train, test))
+    if cfg.evaluation.robustness:
+        from .robustness import robustness
+
+        summary["robustness"] = robustness(
+            state.incumbent, test, preset, space, summary["trials_per_object"], summary["difficulty"],
+            summary["seed"], workers=cfg.workers, device=cfg.device, executor=cfg.executor,
+            address=cfg.ray_address, method=summary["method"], progress=stage("robustness"))
     export_progress = stage("export")
     if export_progress:
         export_progress(0, 1)
@@ -440,11 +483,12 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset, s
 
 
 def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace,
-                     progress: Callable[[int, int], None] | None = None) -> dict:
-    """Neutral vs designed fingers on held-out trials: test objects, new seeds, d = D."""
+                     progress: Callable[[int, int], None] | None = None, held_out: str | None = None) -> dict:
+    """Neutral vs designed fingers on held-out trials: test objects (or, for a small folder, the same
+    parts: ``held_out``), new seeds, d = D."""
     summary = heldout_comparison(cfg, state.incumbent, test, preset, space,
                                  cfg.evaluation.trials_per_object, cfg.seed + cfg.evaluation.seed_offset,
-                                 progress=progress)
+                                 progress=progress, held_out=held_out)
     summary.update({
         "generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
         "simulated_trials": int(sum(r["trials"] for r in state.history)),
@@ -458,8 +502,12 @@ def _executor(cfg: DesignRunConfig, objects, preset: Preset):
 
 
 def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset, space: DesignSpace,
-                       trials_per_object: int, seed: int, progress: Callable[[int, int], None] | None = None) -> dict:
+                       trials_per_object: int, seed: int, progress: Callable[[int, int], None] | None = None,
+                       held_out: str | None = None) -> dict:
     """Neutral and design u on the same held-out trials (test objects, seed, d = D).
+
+    ``held_out`` says what the trials are (``objects.parts.held_out_kind``: other objects, or new poses of
+    the same parts); recorded as "held_out" when given.
 
     Besides each design's success table, ``gain`` is the paired difference design - neutral per trial
     (mean and 95% interval): both see the same poses and shakes, so it is tighter than comparing the
@@ -474,6 +522,7 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
     gain, lo, hi = normal_ci(res.score[1] - res.score[0])
     return {
         "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
+        **({"held_out": held_out} if held_out is not None else {}),
         "test_objects": len(test), "trials_per_object": trials_per_object,
         "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
         method: success_table(res.score[1], res.grasp[1], res.shake[1]),
@@ -518,10 +567,10 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
     if device is not None:
         cfg = dataclass_replace(cfg, device=device)
     u, space = load_design(out)
-    _, test = run_objects(cfg)
+    train, test = run_objects(cfg)
     offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
     result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object, cfg.seed + offset,
-                                progress=progress)
+                                progress=progress, held_out=held_out_kind(train, test))
     result.update(provenance.record(space))
     write_json(path, result)
     return result
