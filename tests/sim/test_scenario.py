@@ -32,3 +32,14 @@ def test_extent_placement_keeps_objects_between_the_fingers(chairs):
 def test_placement_must_be_known():
     with pytest.raises(ValueError, match="placement"):
         get_preset("design", placement="middle")
+
+
+def test_an_object_lower_than_the_fingertips_still_gets_a_pose():
+    """A 5 mm slab lies wholly below the 1 cm fingertip height: it is placed, not refused with a crash."""
+    import trimesh
+
+    from wgripper.objects.mesh import prepare
+
+    slab = prepare(trimesh.creation.box((0.04, 0.04, 0.005)), "slab", 0, normalise=False, pose_mode="as_given")
+    sc = make_scenario([slab], 2, get_preset("design").trial, 0.0, seed=0)
+    assert np.isfinite(sc.position).all() and sc.fits.all()

@@ -136,7 +136,12 @@ def _finger_band(z: np.ndarray) -> np.ndarray:
     """Mask of the heights z [m] (floor at 0) the fingers span at grasp: from the tip up one finger height."""
     tip = max(TIP_MIN_Z, z.max() - TIP_BELOW_TOP)
     band = (z >= tip) & (z <= tip + FINGER_HEIGHT)
-    return band if band.any() else z >= tip
+    if band.any():
+        return band
+    # An object lower than the lowest fingertip height (under 1 cm in this pose) lies wholly below the
+    # band: judge it on all its points rather than on none.
+    above = z >= tip
+    return above if above.any() else np.ones_like(z, dtype=bool)
 
 
 def _pose_geometry(cloud: np.ndarray, R: np.ndarray) -> tuple[float, float, float, np.ndarray]:
