@@ -226,13 +226,9 @@ def _cmd_reevaluate(args: argparse.Namespace) -> int:
                          device=args.device, progress=progress)
     finally:
         bar.close()
-    m = res["method"]
-    for name in ("neutral", m):
-        row = res[name]
-        print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
-              f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
-    g = res["gain"]
-    print(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] on the same trials")
+    from .search.cli import format_heldout
+
+    print("\n".join(format_heldout(res)))
     return 0
 
 

@@ -154,14 +154,24 @@ def cmd_design(args: argparse.Namespace) -> int:
     n = summary["test_objects"]
     print(f"held out: {summary.get('held_out', 'test objects')} ({n} object{'s' * (n != 1)} x "
           f"{summary['trials_per_object']} trials each)")
-    for name in ("neutral", m):
-        row = summary[name]
-        print(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
-              f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
-    g = summary["gain"]
-    print(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] on the same trials")
+    print("\n".join(format_heldout(summary)))
     if "robustness" in summary:
         print("robustness, the same held-out trials:")
         print("\n".join(format_robustness(summary["robustness"], m)))
     print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
     return 0
+
+
+def format_heldout(result: dict) -> list[str]:
+    """The lines of a held-out comparison (``design_run.heldout_comparison``): neutral and designed
+    success, then their paired gain on the same trials."""
+    m = result["method"]
+    lines = []
+    for name in ("neutral", m):
+        row = result[name]
+        lines.append(f"{name:8s} score {row['score']:.3f} [{row['score_ci'][0]:.3f}, {row['score_ci'][1]:.3f}]  "
+                     f"grasp {row['grasp']:.3f}  shake {row['shake']:.3f}  ({row['trials']} held-out trials)")
+    g = result["gain"]
+    lines.append(f"paired   {m} - neutral {g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}] "
+                 "on the same trials")
+    return lines
