@@ -151,6 +151,7 @@ def advance_schedule(
     hand_out: wp.array[wp.vec3],
     hand_vel_out: wp.array[wp.vec3],
     world_rest_z: wp.array[float],
+    world_grip_offset: wp.array[wp.vec3],
     grasp_out: wp.array[int],
     shake_out: wp.array[int],
     nonfinite_out: wp.array[int],
@@ -164,6 +165,9 @@ def advance_schedule(
     slide_dv: the slide's velocity change from ``contact_solve`` [m/s]; hand_force: contact force on
         fingers and palm [N]; hand_implicit: its implicit weight per axis [kg] (``eval_contact``).
     step_in / step_out: steps taken, int. slide [m], slide_vel [m/s], hand [m], hand_vel [m/s].
+    world_rest_z: the object's resting centre height, written at the end of the settle [m].
+    world_grip_offset: the object's centre minus the pinch centre at the grasp test (t = 2.0) [m]; the
+        shake test measures how far the object moved in the hand from there (PROTOCOL v3).
     grasp_out, shake_out, nonfinite_out: labels 0/1, shape [world_count], int.
     """
     world = wp.tid()
@@ -201,11 +205,15 @@ def advance_schedule(
     half = dt * 0.5
     if wp.abs(t - SETTLE_END) < half:
         world_rest_z[world] = com[2]
+    pinch = wp.vec3(hand[0], hand[1], hand[2] - finger_drop)
     if wp.abs(t - GRASP_TIME) < half:
+        world_grip_offset[world] = com - pinch
         if com[2] > world_rest_z[world] + grasp_margin:
             grasp_out[world] = 1
     if wp.abs(t - TRIAL_END) < half:
-        pinch = wp.vec3(hand[0], hand[1], hand[2] - finger_drop)
+        # v3: held through the shake if it is still up and moved less than shake_radius in the hand since
+        # the grasp test (v2 asked |com - pinch| < shake_radius, which a tall object gripped at its top,
+        # its centre 5 cm below the pinch, failed before the shake began).
         if grasp_out[world] == 1 and com[2] > world_rest_z[world] + grasp_margin:
-            if wp.length(com - pinch) < shake_radius:
+            if wp.length(com - pinch - world_grip_offset[world]) < shake_radius:
                 shake_out[world] = 1

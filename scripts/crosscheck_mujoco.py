@@ -23,37 +23,19 @@ from pathlib import Path
 
 
 def _inputs(args):
-    """(objects, design vector, design space, preset, difficulty, seed, source description)."""
+    """With --dataset: (objects, design vector, design space, preset, difficulty, seed, source description)."""
     from wgripper.config import get_preset
     from wgripper.gripper.io import load_design
     from wgripper.objects.datasets import load_dataset
 
-    if args.run:
-        from wgripper.search.design_run import CONFIG, DesignRunConfig, run_objects
-
-        run = Path(args.run)
-        if not (run / CONFIG).is_file():
-            raise SystemExit(f"--run {run}: not a design run directory (no {CONFIG})")
-        cfg = DesignRunConfig.from_toml(run / CONFIG)
-        u, space = load_design(run)
-        if args.split == "all":
-            objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None).objects
-        else:
-            train, test = run_objects(cfg)
-            objs = (test if args.split == "test" else train).objects
-        seed = args.seed if args.seed is not None else cfg.seed + cfg.evaluation.seed_offset + args.trials
-        difficulty = args.difficulty if args.difficulty is not None else cfg.curriculum.target
-        preset = cfg.protocol()
-        source = {"run": str(run), "dataset": cfg.dataset, "split": args.split}
-    else:
-        if not args.dataset:
-            raise SystemExit("give --run RUN_DIR or --dataset NAME")
-        u, space = load_design(args.design)
-        objs = load_dataset(args.dataset, count=args.count).subset(args.split).objects
-        seed = args.seed if args.seed is not None else 0
-        difficulty = args.difficulty if args.difficulty is not None else 1.0
-        preset = get_preset(args.preset)
-        source = {"dataset": args.dataset, "split": args.split, "count": args.count, "design": str(args.design)}
+    if not args.dataset:
+        raise SystemExit("give --run RUN_DIR or --dataset NAME")
+    u, space = load_design(args.design)
+    objs = load_dataset(args.dataset, count=args.count).subset(args.split).objects
+    seed = args.seed if args.seed is not None else 0
+    difficulty = args.difficulty if args.difficulty is not None else 1.0
+    preset = get_preset(args.preset)
+    source = {"dataset": args.dataset, "split": args.split, "count": args.count, "design": str(args.design)}
     if args.max_objects:
         objs = objs[: args.max_objects]
     if not objs:
@@ -88,13 +70,21 @@ def main(argv=None) -> int:
         raise SystemExit(f"--trials must be >= 1, got {args.trials}")
 
     from wgripper.util import quiet_warp, write_json
-    from wgripper.validate.crosscheck import crosscheck
+    from wgripper.validate.crosscheck import crosscheck, crosscheck_run
 
     quiet_warp()
-    objs, u, space, preset, difficulty, seed, source = _inputs(args)
-    report = crosscheck(objs, u, args.trials, preset, difficulty, seed, space=space, nudge=args.nudge,
-                        nudge_angle=args.nudge_angle, resamples=args.resamples, envs_per_model=args.envs,
-                        device=args.device)
+    common = dict(nudge=args.nudge, nudge_angle=args.nudge_angle, resamples=args.resamples,
+                  envs_per_model=args.envs, device=args.device)
+    if args.run:
+        try:
+            report = crosscheck_run(args.run, args.trials, split=args.split, seed=args.seed,
+                                    difficulty=args.difficulty, max_objects=args.max_objects, **common)
+        except ValueError as e:
+            raise SystemExit(f"--run: {e}") from None
+        source = {}
+    else:
+        objs, u, space, preset, difficulty, seed, source = _inputs(args)
+        report = crosscheck(objs, u, args.trials, preset, difficulty, seed, space=space, **common)
     out = {
         "command": " ".join(["python", "scripts/crosscheck_mujoco.py"] + (argv if argv is not None else sys.argv[1:])),
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),

@@ -1,17 +1,23 @@
-"""The paper's Figure 2: neutral vs ES vs CL (curriculum) success on every built-in dataset.
+"""The paper's Figure 2 over seeds: neutral vs ES vs CL (curriculum) on every built-in dataset.
 
-    python scripts/reproduce_fig2.py --budget default --out runs/fig2
+    python scripts/reproduce_fig2.py --budget default --seeds 0,1,2 --mujoco --out runs/fig2
 
-Each (dataset, method) is a full design run in OUT/<dataset>-<method>; finished runs are reused and
-interrupted ones resumed, so the script can be stopped and restarted. Writes OUT/fig2.json, OUT/fig2.md
-(the table) and OUT/fig2.png (grouped bars with 95% intervals). All success figures are held-out: test
-objects, new seeds, d = D, 8 trials per object (the runs' own evaluation).
+Each (dataset, method, seed) is a full design run in OUT/<dataset>-<method>-s<seed>; finished runs are
+reused and interrupted ones resumed, so the script can be stopped and restarted. With --mujoco every
+run's best design is also replayed on its own held-out trials in MuJoCo (OUT/<run>/crosscheck.json,
+reused when present), and its MuJoCo gain goes beside the wgripper gain.
+
+What it reports (OUT/fig2.json, OUT/fig2.md, OUT/fig2.png), all on held-out test objects at d = D:
+- per run: neutral and designed success and the paired gain, each with a 95% interval that resamples
+  the test objects (trials nested), and the MuJoCo gain on the same trials;
+- per (dataset, method): the mean gain over seeds, its spread (min and max) and every seed's value;
+- "selected": per (dataset, seed) the method whose best design scored higher on the run's own
+  training objects (best_design.json), never on the test results.
 
     python scripts/reproduce_fig2.py --budget default --out runs/fig2 --eval-trials 64
 
 re-evaluates every finished run's best design against neutral with 64 new trials per test object
 (``RUN/heldout_t64.json``, reused when present) and tabulates those instead; the search is not rerun.
-The table also gives the paired gain (designed - neutral on the same trials) with its 95% interval.
 """
 
 from __future__ import annotations
@@ -23,102 +29,205 @@ import sys
 import time
 from pathlib import Path
 
+METHODS = ("es", "cl")
+
+
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seeds must be comma-separated integers, got {text!r}") from None
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"--seeds must name distinct seeds, got {text!r}")
+    return seeds
+
 
 def main(argv=None) -> int:
     from wgripper.objects.datasets import BUILTIN
     from wgripper.search.curriculum import CurriculumConfig
-    from wgripper.search.design_run import (
-        BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design,
-    )
+    from wgripper.search.design_run import BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design
     from wgripper.util import quiet_warp, write_json
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--budget", default="default", choices=sorted(BUDGETS))
     p.add_argument("--out", default="runs/fig2")
     p.add_argument("--datasets", default=",".join(BUILTIN))
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--methods", default=",".join(METHODS), help="es, cl or both (default: %(default)s)")
+    p.add_argument("--seeds", type=_seeds, default=[0, 1, 2], help="search seeds (default: 0,1,2)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--eval-trials", type=int, default=0,
                    help="re-evaluate finished runs with this many new trials per test object (0 = the runs' own)")
+    p.add_argument("--mujoco", action="store_true", help="replay every run's held-out trials in MuJoCo too")
     args = p.parse_args(argv)
+    methods = [m for m in args.methods.split(",") if m]
+    if not methods or set(methods) - set(METHODS):
+        p.error(f"--methods must be es, cl or es,cl, got {args.methods!r}")
     if args.eval_trials < 0:
         p.error(f"--eval-trials must be >= 0, got {args.eval_trials}")
     quiet_warp()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = {}
+    runs: dict[str, dict] = {}
     for name in [d for d in args.datasets.split(",") if d]:
-        row = {}
-        for method, enabled in (("es", False), ("cl", True)):
-            cfg = DesignRunConfig(dataset=name, seed=args.seed, workers=args.workers, search=BUDGETS[args.budget],
-                                  curriculum=dataclasses.replace(CurriculumConfig(), enabled=enabled))
-            run = out / f"{name}-{method}"
-            t0 = time.time()
-            if (run / SUMMARY).is_file():
-                summary = json.loads((run / SUMMARY).read_text())
-            else:
-                summary = run_design(cfg, run, resume=(run / CHECKPOINT).is_file())
-            search = summary
-            if args.eval_trials:
-                summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
-                           "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
-            print(f"{name}-{method}: {summary[method]['score']:.3f} vs neutral {summary['neutral']['score']:.3f} "
-                  f"({time.time() - t0:.0f} s this call, {summary['wall_s']:.0f} s of search)", flush=True)
-            row["neutral"] = summary["neutral"]
-            row[method] = summary[method]
-            row[f"{method}_wall_s"] = summary["wall_s"]
-            row[f"{method}_trials"] = summary["simulated_trials"]
-            row[f"{method}_gain"] = summary.get("gain")
-            row["trials_per_object"] = summary["trials_per_object"]
-        rows[name] = row
-    write_json(out / "fig2.json", {"budget": args.budget, "seed": args.seed, "eval_trials": args.eval_trials or None,
-                                    "datasets": rows})
-    (out / "fig2.md").write_text(_table(rows, args.budget))
-    _plot(rows, out / "fig2.png")
+        for method in methods:
+            for seed in args.seeds:
+                cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=BUDGETS[args.budget],
+                                      curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"))
+                run = out / f"{name}-{method}-s{seed}"
+                t0 = time.time()
+                if (run / SUMMARY).is_file():
+                    summary = json.loads((run / SUMMARY).read_text())
+                else:
+                    summary = run_design(cfg, run, resume=(run / CHECKPOINT).is_file())
+                search = summary
+                if args.eval_trials:
+                    summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
+                               "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
+                row = _row(run, summary, method, args.mujoco)
+                runs[run.name] = {"dataset": name, "method": method, "seed": seed, **row}
+                mj = f", MuJoCo {row['mujoco_gain']['score']:+.3f}" if row.get("mujoco_gain") else ""
+                print(f"{run.name}: gain {row['gain']['score']:+.3f}{mj} ({time.time() - t0:.0f} s this call, "
+                      f"{row['wall_s']:.0f} s of search)", flush=True)
+    table = aggregate(runs, args.seeds, methods)
+    write_json(out / "fig2.json", {"budget": args.budget, "seeds": args.seeds, "eval_trials": args.eval_trials or None,
+                                    "runs": runs, "datasets": table})
+    (out / "fig2.md").write_text(_markdown(table, args.budget, args.seeds))
+    _plot(table, out / "fig2.png")
     print((out / "fig2.md").read_text())
     return 0
 
 
-def _fmt(r: dict) -> str:
-    return f"{r['score']:.3f} [{r['score_ci'][0]:.3f}, {r['score_ci'][1]:.3f}]"
+def _row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
+    """One run's figures: held-out success and gain, the training score of its best design, and (with
+    ``mujoco``) its MuJoCo cross-check on the same held-out trials."""
+    best = json.loads((run / "best_design.json").read_text())
+    row = {"neutral": summary["neutral"], "designed": summary[method], "gain": summary["gain"],
+           "train_score": best["score"], "wall_s": summary["wall_s"],
+           "simulated_trials": summary["simulated_trials"], "trials_per_object": summary["trials_per_object"]}
+    if mujoco:
+        path = run / "crosscheck.json"
+        if path.is_file():
+            cc = json.loads(path.read_text())
+        else:
+            from wgripper.util import write_json
+            from wgripper.validate.crosscheck import crosscheck_run
+
+            cc = crosscheck_run(run, summary["trials_per_object"])
+            write_json(path, cc)
+        g = cc["gain"]
+        row["mujoco_gain"] = {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}
+        row["agreement"] = {d: {k: cc["agreement"][d][k] for k in ("grasp", "shake")} for d in ("flat", "designed")}
+    return row
 
 
-def _gain(g: dict | None) -> str:
-    return "" if not g else f"{g['score']:+.3f} [{g['score_ci'][0]:+.3f}, {g['score_ci'][1]:+.3f}]"
+def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
+    """Per dataset and method: the gain's mean over seeds, min and max, and every seed's value (wgripper
+    and, where replayed, MuJoCo); and 'selected', per seed the method with the higher training score."""
+    import numpy as np
+
+    table: dict[str, dict] = {}
+    for r in runs.values():
+        table.setdefault(r["dataset"], {}).setdefault(r["method"], []).append(r)
+
+    def spread(values):
+        v = np.asarray(values, dtype=float)
+        return {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max()), "per_seed": v.tolist()}
+
+    out = {}
+    for name, by_method in table.items():
+        row = {}
+        for method, rs in by_method.items():
+            rs = sorted(rs, key=lambda r: r["seed"])
+            row[method] = {
+                "seeds": [r["seed"] for r in rs],
+                "neutral": spread([r["neutral"]["score"] for r in rs]),
+                "designed": spread([r["designed"]["score"] for r in rs]),
+                "gain": spread([r["gain"]["score"] for r in rs]),
+                "gain_ci": [r["gain"]["score_ci"] for r in rs],
+                "gain_ci_excludes_zero": sum(r["gain"]["score_ci"][0] > 0 for r in rs),
+                "wall_s": spread([r["wall_s"] for r in rs]),
+            }
+            if all("mujoco_gain" in r for r in rs):
+                row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
+                row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
+                row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
+        if len(by_method) == len(methods) > 1:
+            picks = []
+            for seed in seeds:
+                cand = [r for rs in by_method.values() for r in rs if r["seed"] == seed]
+                if len(cand) == len(methods):
+                    picks.append(max(cand, key=lambda r: r["train_score"]))
+            if picks:
+                row["selected"] = {"methods": [r["method"] for r in picks],
+                                   "gain": spread([r["gain"]["score"] for r in picks])}
+                if all("mujoco_gain" in r for r in picks):
+                    row["selected"]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in picks])
+        out[name] = row
+    return out
 
 
-def _table(rows: dict, budget: str) -> str:
-    trials = sorted({r["trials_per_object"] for r in rows.values()})
-    lines = [f"Held-out success (score = (grasp + shake) / 2, 95% CI), budget `{budget}`, "
-             f"{'/'.join(map(str, trials))} trials per test object", "",
-             "| dataset | neutral | ES | CL | ES - neutral (paired) | CL - neutral (paired) | CL - ES "
-             "| ES wall s | CL wall s |", "|---|---|---|---|---|---|---|---|---|"]
-    gains, low_gains = [], []
-    for name, r in rows.items():
-        gain = max(r["es"]["score"], r["cl"]["score"]) - r["neutral"]["score"]
-        gains.append(gain)
-        if r["neutral"]["score"] < 0.85:
-            low_gains.append(gain)
-        lines.append(f"| {name} | {_fmt(r['neutral'])} | {_fmt(r['es'])} | {_fmt(r['cl'])} | {_gain(r.get('es_gain'))} "
-                     f"| {_gain(r.get('cl_gain'))} | {r['cl']['score'] - r['es']['score']:+.3f} "
-                     f"| {r['es_wall_s']:.0f} | {r['cl_wall_s']:.0f} |")
-    ceiling = sum(1 - r["neutral"]["score"] for r in rows.values()) / len(rows)
-    lines += ["", f"Mean improvement of the better designed fingers over neutral, all datasets: "
-                  f"{sum(gains) / len(gains):+.3f} (the most possible, every dataset at 1.0: {ceiling:+.3f})"]
-    if low_gains:
-        lines.append(f"Mean improvement on the {len(low_gains)} datasets where neutral scores below 0.85: "
-                     f"{sum(low_gains) / len(low_gains):+.3f}")
+def _fmt(s: dict) -> str:
+    return f"{s['mean']:+.3f} [{s['min']:+.3f}, {s['max']:+.3f}]"
+
+
+def _markdown(table: dict, budget: str, seeds: list[int]) -> str:
+    lines = [f"Held-out gain over neutral (paired, score = (grasp + shake) / 2), budget `{budget}`, seeds "
+             f"{', '.join(map(str, seeds))}: mean over seeds [min, max]; 'CI > 0' counts the seeds whose 95% "
+             "interval over test objects excludes zero; 'selected' takes, per seed, the method whose best design "
+             "scored higher on the training objects.", "",
+             "| dataset | neutral | method | designed | gain (wgripper) | CI > 0 | gain (MuJoCo) | CI > 0 | wall s |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, row in table.items():
+        for method in [m for m in METHODS if m in row]:
+            r = row[method]
+            mj = (_fmt(r["mujoco_gain"]), f"{r['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])}") \
+                if "mujoco_gain" in r else ("", "")
+            lines.append(f"| {name} | {r['neutral']['mean']:.3f} | {method.upper()} | {r['designed']['mean']:.3f} "
+                         f"| {_fmt(r['gain'])} | {r['gain_ci_excludes_zero']}/{len(r['seeds'])} | {mj[0]} | {mj[1]} "
+                         f"| {r['wall_s']['mean']:.0f} |")
+        if "selected" in row:
+            sel = row["selected"]
+            mj = _fmt(sel["mujoco_gain"]) if "mujoco_gain" in sel else ""
+            lines.append(f"| {name} | | selected ({'/'.join(m.upper() for m in sel['methods'])}) | "
+                         f"| {_fmt(sel['gain'])} | | {mj} | | |")
     lines.append("")
     return "\n".join(lines)
 
 
-def _plot(rows: dict, path: Path) -> None:
-    from wgripper.plots import score_bars
+def _plot(table: dict, path: Path) -> None:
+    """Gain over neutral per dataset and method: the mean over seeds, whiskers from min to max seed, and
+    MuJoCo's beside it where replayed."""
+    import matplotlib
 
-    names = list(rows)
-    score_bars(path, names, [(label, [rows[n][m] for n in names])
-                             for m, label in (("neutral", "neutral"), ("es", "ES"), ("cl", "CL (curriculum)"))],
-               ylabel="held-out success", colours=["0.6", "tab:blue", "tab:orange"])
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    names = list(table)
+    series = [(m, e) for m in METHODS for e in ("gain", "mujoco_gain")
+              if any(m in table[n] and e in table[n][m] for n in names)]
+    if not series:
+        return
+    x = np.arange(len(names))
+    width = 0.8 / len(series)
+    fig, ax = plt.subplots(figsize=(max(4.8, 1.8 + 1.3 * len(names)), 3.4), dpi=120)
+    colours = {("es", "gain"): "tab:blue", ("es", "mujoco_gain"): "lightsteelblue",
+               ("cl", "gain"): "tab:orange", ("cl", "mujoco_gain"): "navajowhite"}
+    for k, (m, e) in enumerate(series):
+        s = [table[n].get(m, {}).get(e) for n in names]
+        mean = np.array([v["mean"] if v else np.nan for v in s])
+        lo = np.array([v["mean"] - v["min"] if v else 0 for v in s])
+        hi = np.array([v["max"] - v["mean"] if v else 0 for v in s])
+        ax.bar(x + (k - (len(series) - 1) / 2) * width, mean, width, yerr=[lo, hi], capsize=3,
+               color=colours[(m, e)], label=f"{m.upper()} ({'MuJoCo' if e == 'mujoco_gain' else 'wgripper'})")
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_xticks(x, names, fontsize=8)
+    ax.set_ylabel("held-out gain over neutral\n(mean over seeds, min-max)")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from wgripper.cli import main
 from wgripper.config import get_preset
 from wgripper.export.fingers import MOUNTS
 from wgripper.gripper.design import FINGER_THICKNESS, OPEN_GAP
-from wgripper.gripper.presets import GRIPPERS, GripperPreset, get_gripper
+from wgripper.gripper.presets import GRIPPERS, STIFF_NUMERICS, GripperPreset, get_gripper
 from wgripper.search.design_run import CONFIG, DesignRunConfig, run_objects
 
 
@@ -23,6 +23,9 @@ def test_generic_changes_nothing_and_a_vendor_preset_sets_force_and_opening():
         # Poses are drawn to fit the gripper's own opening: the simulated fingers still open to OPEN_GAP.
         assert OPEN_GAP - trial.fit_clearance == pytest.approx(opening - base)
         assert GRIPPERS[name].opening == pytest.approx(opening)
+    # 70 N would sink the default contact 1.75 mm: the Franka takes the stiffer numerics, the 2F-85 not.
+    assert DesignRunConfig(gripper="franka-hand").protocol().sim == get_preset("design", **STIFF_NUMERICS).sim
+    assert DesignRunConfig(gripper="robotiq-2f85").protocol().sim == get_preset("design").sim
 
 
 def test_every_preset_fits_the_simulation_and_names_its_sources():

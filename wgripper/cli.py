@@ -135,7 +135,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     from .config import PROTOCOL_VERSION, get_preset
     from .gripper.io import design_protocol_version, load_design
-    from .gripper.presets import check_objects_fit, get_gripper, trial_overrides
+    from .gripper.presets import check_objects_fit, get_gripper, gripper_overrides
     from .objects.datasets import BUILTIN, load_dataset
     from .objects.parts import HELD_OUT_SAME_PARTS, NORMALISED, SMALL_FOLDER, load_objects
     from .provenance import require_current
@@ -164,7 +164,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     design, space = load_design(args.design)
     preset_name = args.preset or preset_name
     if run is None:
-        overrides.update(trial_overrides(gripper, get_preset(preset_name).trial.fit_clearance))
+        overrides.update(gripper_overrides(gripper, get_preset(preset_name).trial.fit_clearance))
     if args.placement:
         overrides["placement"] = args.placement
     difficulty = difficulty if args.difficulty is None else args.difficulty

@@ -13,9 +13,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 """Version of the grasp-trial protocol the code implements (docs/protocol.md). v2: solid fingers and palm,
-a force-bounded hand, 'extent' placement, rigid contact validated against MuJoCo."""
+a force-bounded hand, 'extent' placement, rigid contact validated against MuJoCo. v3: the shake test asks
+that the object moved less than shake_radius in the hand during the shake (v2 measured it from the
+pinch centre, which a tall object gripped at its top failed before the shake began)."""
 
 
 def check_positive_int(name: str, value: Any) -> None:
@@ -62,7 +64,8 @@ class TrialConfig:
     grasp_margin: float = 0.05
     """The object's centre of mass must be this much above its rest height to count as lifted [m]."""
     shake_radius: float = 0.04
-    """After the shake the centre of mass must be within this distance of the pinch centre [m]."""
+    """After the shake the centre of mass must be within this distance of where it was relative to the
+    pinch centre at the grasp test, t = 2.0 s (it moved less than this in the hand; PROTOCOL v3) [m]."""
     fit_clearance: float = 0.005
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01
@@ -109,17 +112,20 @@ class TrialConfig:
 class SimConfig:
     """Numerics of the simulation: step, contact model, drive gains. Not part of the protocol."""
 
-    dt: float = 1.0e-3
-    """Integration step [s]. The implicit contact is stable at 2 ms too, but not faithful there: a light
-    bottle gripped off its centre pivoted 50 degrees about the closing axis during the lift at 2 ms (4
-    degrees at 1 ms), and on a design run's bottles flat fingers agreed with MuJoCo (which runs at 2 ms)
-    on 0.86 of the shake labels at 2 ms, 0.96 at 1.5 ms and 0.99 at 1 ms; the design's gain there was
-    that artefact (+0.084 at 2 ms, +0.003 at 1 ms; MuJoCo 0.000). docs/benchmarks.md has the runs."""
-    contact_stiffness: float = 1.0e5
+    dt: float = 2.0e-3
+    """Integration step [s]. What the implicit contact step gets wrong at a large step is its numerical
+    damping, about k dt per touching pair (backward Euler), not stability: at 2 ms with k = 1e5 N/m (200
+    N s/m) a light bottle gripped off its centre pivoted 50 degrees about the closing axis during the
+    lift, and flat fingers agreed with MuJoCo on 0.95 of the training bottles' shake labels. k dt is
+    what matters: 1e5 N/m at 1 ms and 4e4 N/m at 2 ms both give 0.99 there, 4e4 at 2 ms at half the
+    cost (docs/benchmarks.md, "Step and stiffness")."""
+    contact_stiffness: float = 4.0e4
     """Normal stiffness k of one touching pair (object against a finger, the palm or the floor) [N/m].
     A pair's stiffness does not grow with the number of samples touching (``kernels.finger_contact``),
     and the implicit contact step (``kernels.contact_solve``) keeps it stable at any object mass: at
-    1e5 N/m, 15 N presses 0.15 mm deep."""
+    4e4 N/m, 15 N presses 0.4 mm deep (the protocol's rigid limit is 1 mm while holding; measured hold
+    penetration p95 0.6 mm). Chosen with dt on training objects (k = 2e4 to 5e4 at 2 ms agree with
+    MuJoCo as well as 1e5 at 1 ms; 2e4 sinks past 1 mm, 4e4 keeps the most margin under it)."""
     contact_damping_ratio: float = 0.3
     """Normal damping c = 2 * ratio * sqrt(k * mass) [1]."""
     friction_ratio: float = 0.2

@@ -38,17 +38,47 @@ def mean_ci(x: np.ndarray, z: float = Z95) -> tuple[float, float, float]:
     return (m, max(0.0, lo), min(1.0, hi))
 
 
+OBJECT_INTERVAL = "95% bootstrap over objects, trials nested"
+"""What the intervals of ``success_table`` and ``paired_gain`` are, for trials given per object."""
+
+
 def success_table(score: np.ndarray, grasp: np.ndarray, shake: np.ndarray) -> dict:
-    """Score, grasp and shake with 95% intervals over all given trials (any shape)."""
+    """Score, grasp and shake with 95% intervals.
+
+    Trials given per object, shape [objects, trials], get intervals that resample objects (a two-stage
+    bootstrap, ``bootstrap_over_objects``): a set's objects are the sample, its trials of one object are
+    not independent. Trials given flat (1-D) get per-trial intervals (normal for the score, Wilson for
+    the rates).
+    """
+    score, grasp, shake = (np.asarray(a, dtype=np.float64) for a in (score, grasp, shake))
+    n = int(score.size)
+    if score.ndim >= 2 and n:
+        stacked = np.stack([a.reshape(-1, a.shape[-1]) for a in (score, grasp, shake)])
+        m, lo, hi = bootstrap_over_objects(stacked)
+        return {
+            "score": float(m[0]), "score_ci": [float(lo[0]), float(hi[0])],
+            "grasp": float(m[1]), "grasp_ci": [float(lo[1]), float(hi[1])],
+            "shake": float(m[2]), "shake_ci": [float(lo[2]), float(hi[2])],
+            "trials": n, "objects": int(stacked.shape[1]), "interval": OBJECT_INTERVAL,
+        }
     s, lo, hi = mean_ci(score)
-    g, n = float(np.sum(grasp)), int(np.size(grasp))
-    k = float(np.sum(shake))
+    g, k = float(np.sum(grasp)), float(np.sum(shake))
     return {
         "score": s, "score_ci": [lo, hi],
         "grasp": g / n if n else float("nan"), "grasp_ci": list(wilson(g, n)),
         "shake": k / n if n else float("nan"), "shake_ci": list(wilson(k, n)),
-        "trials": n,
+        "trials": n, "interval": "95% over trials",
     }
+
+
+def paired_gain(designed: np.ndarray, neutral: np.ndarray) -> dict:
+    """The paired difference designed - neutral of per-trial values on the same trials, shape [objects,
+    trials]: mean and a 95% interval that resamples objects (``bootstrap_over_objects``)."""
+    diff = np.asarray(designed, dtype=np.float64) - np.asarray(neutral, dtype=np.float64)
+    if diff.ndim < 2:
+        raise ValueError(f"paired_gain needs per-object trials, shape [objects, trials], got {diff.shape}")
+    m, lo, hi = bootstrap_over_objects(diff.reshape(-1, diff.shape[-1]))
+    return {"score": m, "score_ci": [lo, hi], "interval": OBJECT_INTERVAL}
 
 
 def bootstrap_over_objects(

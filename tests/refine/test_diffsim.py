@@ -10,11 +10,11 @@ from wgripper.gripper.design import DesignSpace
 from wgripper.refine.diffsim import DiffSimObjective, ShortHorizonSim, SlipSurrogate
 
 
-def _short_sim(bench, dt=None):
+def _short_sim(bench, over=None):
     # Cube and cylinder, neutral-ish fingers, held at the start of the shake window. Two steps: over
     # longer windows stick-slip transitions make the objective too rough for finite differences to
     # check (in the lift window at 4 steps the difference quotient moves by 20% with the step size).
-    preset = get_preset("design") if dt is None else get_preset("design", dt=dt)
+    preset = get_preset("design", **(over or {}))
     return ShortHorizonSim(bench.objects[:2], 1, 0.0, preset, seed=5, window="shake", horizon=2)
 
 
@@ -23,20 +23,19 @@ def short_sim(bench):
     return _short_sim(bench)
 
 
-@pytest.mark.parametrize("dt", [
-    2.0e-3,
+@pytest.mark.parametrize("over", [
+    {"contact_stiffness": 1.0e5},
     pytest.param(None, marks=pytest.mark.xfail(
-        reason="at the default 1 ms step the taped gradient is 5x smaller than the finite differences and "
-               "points elsewhere (cosine 0.56; the differences agree with themselves at 1e-3 and 3e-3, cosine "
-               "0.93). The held grasps barely slip there (surrogate 4e-7 mm^2, against 3e-5 at 2 ms, where "
-               "light objects pivoted), so the window sits at the objective's minimum and the differences "
-               "likely measure the contact's response to the instantly moved finger surface; a window with "
-               "real slip is still to be found (3 N grip or mu 0.1 gave none)", strict=False)),
-])
-def test_gradient_matches_finite_differences_in_every_coefficient(bench, dt):
+        reason="at the default numerics (2 ms, 4e4 N/m) the held grasps barely slip in the window, so it sits "
+               "at the objective's minimum and the taped gradient points elsewhere than the differences "
+               "(cosine -0.20); with the stiffer 1e5 N/m the light objects slip there and the two agree. At 1 "
+               "ms and 1e5 N/m it failed the same way (cosine 0.56, surrogate 4e-7 mm^2 against 3e-5); a "
+               "window with real slip under the default numerics is still to be found", strict=False)),
+], ids=["stiff-2ms", "default"])
+def test_gradient_matches_finite_differences_in_every_coefficient(bench, over):
     """The taped gradient against central differences in all 50 control heights: cosine >= 0.99 and
     relative error <= 5% (the window's start state is held fixed, as the truncated gradient assumes)."""
-    short_sim = _short_sim(bench, dt)
+    short_sim = _short_sim(bench, over)
     space = DesignSpace()
     rng = np.random.default_rng(1)
     u = np.clip(space.neutral + rng.normal(0, 0.05, space.size), 0.05, 0.95)

@@ -111,8 +111,8 @@ GRIPPERS: dict[str, GripperPreset] = {
                            "box is 6.35 mm thick (13.65 mm, a 57.3 mm opening); the thinner pad gives the smaller, "
                            "safer opening"),
             ("grip_force", "20 N: the lowest setting of the 20 to 235 N range (datasheet, as commonly published, "
-                           "not verified here). The contact model (1e5 N/m) keeps penetration under the "
-                           "protocol's 1 mm only up to about 100 N, and a design that holds at the lowest force "
+                           "not verified here). The default contact (4e4 N/m) keeps the static sink under "
+                           "0.5 mm up to 20 N, and a design that holds at the lowest force "
                            "is the conservative one"),
         ),
     ),
@@ -126,13 +126,32 @@ def get_gripper(name: str) -> GripperPreset:
     return GRIPPERS[name]
 
 
-def trial_overrides(gripper: GripperPreset, fit_clearance: float) -> dict:
-    """The TrialConfig fields a gripper sets on top of a protocol preset whose fit clearance is
-    ``fit_clearance`` [m]: none for 'generic'; else its grip force, and a fit clearance that keeps every
-    object pose inside the gripper's own opening (the simulated fingers still open to OPEN_GAP)."""
+STATIC_SINK_LIMIT = 0.5e-3
+"""Largest static sink F_grip / k a gripper may press the default contact into [m]: half the protocol's
+1 mm rigid limit, the rest left for the dynamic loads of lift and shake."""
+
+STIFF_NUMERICS = {"dt": 1.0e-3, "contact_stiffness": 1.0e5}
+"""SimConfig of grippers whose force the default stiffness cannot carry within ``STATIC_SINK_LIMIT``: k dt,
+the numerical damping that decides fidelity (SimConfig.dt), stays that of the default, and this pair is
+the one validated against MuJoCo before the default moved to 2 ms (docs/benchmarks.md, "Step and
+stiffness"), at half the speed. The Franka Hand's 70 N sinks 0.7 mm into it: inside the 1 mm limit, past
+the 0.5 mm margin; a stiffer k would need a smaller step still."""
+
+
+def gripper_overrides(gripper: GripperPreset, fit_clearance: float) -> dict:
+    """The TrialConfig and SimConfig fields a gripper sets on top of a protocol preset whose fit clearance
+    is ``fit_clearance`` [m]: none for 'generic'; else its grip force, a fit clearance that keeps every
+    object pose inside the gripper's own opening (the simulated fingers still open to OPEN_GAP), and the
+    stiffer numerics ``STIFF_NUMERICS`` where its force would press the default contact deeper than
+    ``STATIC_SINK_LIMIT``."""
+    from ..config import SimConfig
+
     if gripper.name == "generic":
         return {}
-    return {"grip_force": gripper.grip_force, "fit_clearance": fit_clearance + OPEN_GAP - gripper.opening}
+    out = {"grip_force": gripper.grip_force, "fit_clearance": fit_clearance + OPEN_GAP - gripper.opening}
+    if gripper.grip_force / SimConfig().contact_stiffness > STATIC_SINK_LIMIT:
+        out.update(STIFF_NUMERICS)
+    return out
 
 
 def check_objects_fit(objects, gripper: GripperPreset, fit_clearance: float, *, what: str,
@@ -162,4 +181,4 @@ def check_objects_fit(objects, gripper: GripperPreset, fit_clearance: float, *, 
     return [n for n, _ in too_wide]
 
 
-__all__ = ["GRIPPERS", "GripperPreset", "check_objects_fit", "get_gripper", "trial_overrides"]
+__all__ = ["GRIPPERS", "GripperPreset", "check_objects_fit", "get_gripper", "gripper_overrides"]

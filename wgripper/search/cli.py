@@ -15,7 +15,8 @@ def add_design_parser(sub) -> None:
 
     d = sub.add_parser("design", help="CMA-ES design run with the automated curriculum", formatter_class=HelpFormatter)
     src = d.add_mutually_exclusive_group()
-    src.add_argument("--dataset", default=None, help="built-in dataset (default: fruits, or the --config file's)")
+    src.add_argument("--dataset", default=None, help="built-in dataset (default: boxes, where flat fingers drop most "
+                     "shakes; or the --config file's)")
     src.add_argument("--objects", default=None, help="a folder of meshes to design for, instead of --dataset "
                      "(default: none)")
     d.add_argument("--units", default=None, choices=["mm", "m"],

@@ -9,9 +9,9 @@ Each generation the population's mean success s at the current d is observed, th
 Starting from p = 0 the controller raises d whenever anything succeeds, so d climbs to D; from then on
 each time the population meets the target at D the target rises, the controller lowers d until the
 population succeeds at p again, and the search keeps arriving at D with more success until it cannot
-improve. The back-off rule is ours: when success does not fall with d (on tall boxes the pinch-centre
-criterion fails even without shaking) a raised target can be out of reach at d = 0, and without it the
-controller would park d at 0 for the rest of the run. With ``enabled = False`` the difficulty stays at
+improve. The back-off rule is ours: when success does not fall with d (under PROTOCOL v2 tall boxes
+failed the pinch-centre test even without shaking) a raised target can be out of reach at d = 0, and
+without it the controller would park d at 0 for the rest of the run. With ``enabled = False`` the difficulty stays at
 D (plain ES, the paper's ablation).
 """
 

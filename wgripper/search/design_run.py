@@ -45,10 +45,10 @@ from ..config import (
 )
 from ..gripper.design import DesignSpace
 from ..gripper.io import BEST_DESIGN, save_design
-from ..gripper.presets import check_objects_fit, get_gripper, trial_overrides
+from ..gripper.presets import check_objects_fit, get_gripper, gripper_overrides
 from ..objects.parts import NORMALISED, check_part_options, held_out_kind, load_objects, mass_bounds
 from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
-from ..stats import normal_ci, success_table
+from ..stats import paired_gain, success_table
 from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
 from .curriculum import CurriculumConfig, CurriculumState, update
 
@@ -117,8 +117,10 @@ class EvalConfig:
 class DesignRunConfig:
     """Everything a design run depends on; saved as config.toml in the run directory."""
 
-    dataset: str = "fruits"
-    """Built-in dataset name or a folder of meshes."""
+    dataset: str = "boxes"
+    """Built-in dataset name or a folder of meshes. The default is one where design matters: flat fingers
+    hold every box but keep only about 5% of them through the shake (v2); on fruits, the earlier default,
+    they already score 0.99."""
     units: str = NORMALISED
     """How a folder's meshes are scaled: 'normalised' (docs/protocol.md, "Objects": each mesh rescaled to
     fit the gripper, as for the built-in families), or 'mm' / 'm' (true scale: the mesh coordinates are in
@@ -172,11 +174,12 @@ class DesignRunConfig:
                              "U(0.1, 0.3) kg")
 
     def physics_overrides(self) -> dict:
-        """The TrialConfig fields this run sets on its preset: placement, friction ``mu`` where given, mass
-        bounds that keep a true-scale part's or a given mass unclamped, and the gripper's grip force and fit
-        clearance (``gripper.presets.trial_overrides``; none for 'generic')."""
+        """The TrialConfig and SimConfig fields this run sets on its preset: placement, friction ``mu`` where
+        given, mass bounds that keep a true-scale part's or a given mass unclamped, and the gripper's grip
+        force, fit clearance and, for strong grippers, stiffer numerics (``gripper.presets.gripper_overrides``;
+        none for 'generic')."""
         over: dict = {"placement": self.placement,
-                      **trial_overrides(get_gripper(self.gripper), PRESETS[self.preset].trial.fit_clearance)}
+                      **gripper_overrides(get_gripper(self.gripper), PRESETS[self.preset].trial.fit_clearance)}
         if self.mu is not None:
             over["mu"] = self.mu
         if self.preset == "design" and (self.units != NORMALISED or self.mass is not None):
@@ -524,7 +527,8 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
 
     Besides each design's success table, ``gain`` is the paired difference design - neutral per trial
     (mean and 95% interval): both see the same poses and shakes, so it is tighter than comparing the
-    two intervals.
+    two intervals. Every interval resamples the test objects (``stats.success_table``, ``stats.paired_gain``):
+    a set's objects are its sample, not its trials.
     """
     D = cfg.curriculum.target
     designs = np.stack([space.neutral, np.asarray(u, dtype=np.float64)])
@@ -532,14 +536,13 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
         req = BatchRequest(designs, tuple(range(len(test))), trials_per_object, D, seed, space)
         res = evaluate_with_progress(ex, req, progress)
     method = "cl" if cfg.curriculum.enabled else "es"
-    gain, lo, hi = normal_ci(res.score[1] - res.score[0])
     return {
         "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
         **({"held_out": held_out} if held_out is not None else {}),
         "test_objects": len(test), "trials_per_object": trials_per_object,
         "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
         method: success_table(res.score[1], res.grasp[1], res.shake[1]),
-        "gain": {"score": gain, "score_ci": [lo, hi]},
+        "gain": paired_gain(res.score[1], res.score[0]),
         "nonfinite": {"neutral": int(res.nonfinite[0].sum()), method: int(res.nonfinite[1].sum())},
         "hold_penetration_mm": {
             name: _p95(res.hold_penetration[k][res.grasp[k]]) for k, name in enumerate(("neutral", method))

@@ -18,7 +18,7 @@ import numpy as np
 from ..config import Preset, get_preset
 from ..gripper.design import DesignSpace
 from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
-from ..stats import normal_ci, success_table
+from ..stats import paired_gain, success_table
 
 
 @dataclass(frozen=True)
@@ -91,12 +91,11 @@ def robustness(
         with make_executor(objects.objects, p, workers, device=device, kind=executor, address=address or None) as ex:
             req = BatchRequest(designs, tuple(range(n_obj)), trials_per_object, difficulty, seed, space)
             res = evaluate_with_progress(ex, req, step)
-        gain, lo, hi = normal_ci(res.score[1] - res.score[0])
-        rows.append({
+            rows.append({
             "name": cond.name, "mu": p.trial.mu, "grip_force": p.trial.grip_force,
             "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
             method: success_table(res.score[1], res.grasp[1], res.shake[1]),
-            "gain": {"score": gain, "score_ci": [lo, hi]},
+            "gain": paired_gain(res.score[1], res.score[0]),
             "nonfinite": int(res.nonfinite.sum()),
         })
     return {"nominal": {"mu": preset.trial.mu, "grip_force": preset.trial.grip_force},

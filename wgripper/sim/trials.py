@@ -200,7 +200,7 @@ class TrialSimulator:
             self.world_stiffness, self.world_damping, self.world_slide_limit = z(), z(), z()
             self.world_finger_reach = z()
             self.world_hover_z, self.world_grasp_z, self.world_difficulty = z(), z(), z()
-            self.rest_z = z()
+            self.rest_z, self.grip_offset = z(), z(wp.vec3)
             self.grasp, self.shake, self.nonfinite = z(int), z(int), z(int)
             self.penetration, self.hold_penetration = z(), z()
         self.sums = ContactSums.zeros(n, self.device)
@@ -323,7 +323,8 @@ class TrialSimulator:
         hand0[:, 2] = per_trial(scenario.hover_z)
         for b in self.buffers:
             b.hand.assign(hand0)
-        for a in (self.rest_z, self.grasp, self.shake, self.nonfinite, self.penetration, self.hold_penetration):
+        for a in (self.rest_z, self.grip_offset, self.grasp, self.shake, self.nonfinite, self.penetration,
+                  self.hold_penetration):
             a.zero_()
         self.trial = trial
 
@@ -407,7 +408,7 @@ class TrialSimulator:
                 trial.hand_force_limit, trial.grasp_margin, trial.shake_radius, FINGER_DROP,
             ],
             outputs=[buf_out.step, buf_out.slide, buf_out.slide_vel, buf_out.hand, buf_out.hand_vel, self.rest_z,
-                     self.grasp, self.shake, self.nonfinite],
+                     self.grip_offset, self.grasp, self.shake, self.nonfinite],
             device=dev,
         )
 
@@ -454,14 +455,27 @@ class TrialSimulator:
         """Surface samples per world the contact buffers hold (the largest object of the loaded batch)."""
         return self._point_capacity
 
-    def run(self, capture: bool = True, progress=None) -> float:
-        """Simulate the loaded batch to the end of the trial; returns wall seconds."""
+    def run(self, capture: bool = True, progress=None, record_every: int = 0) -> float:
+        """Simulate the loaded batch to the end of the trial; returns wall seconds.
+
+        With ``record_every`` = k > 0 the batch runs uncaptured and every k-th step's object pose and hand
+        position are kept in ``self.trajectory``: (times [n] s, body_q [n, world_count, 7], hand [n,
+        world_count, 3]), for failure analysis (``scripts/failure_modes.py``)."""
         steps = int(round(TRIAL_DURATION / self.sim.dt))
         if steps % 2:
             raise ValueError(f"dt={self.sim.dt} gives an odd step count {steps} over {TRIAL_DURATION} s; choose a dt "
                              "that divides 1.5 s")
         t0 = time.perf_counter()
-        if capture:
+        if record_every:
+            times, poses, hands = [], [], []
+            for i in range(steps):
+                self._step(i % 2)
+                if (i + 1) % record_every == 0:
+                    times.append((i + 1) * self.sim.dt)
+                    poses.append(self.states[(i + 1) % 2].body_q.numpy().copy())
+                    hands.append(self.buffers[(i + 1) % 2].hand.numpy().copy())
+            self.trajectory = (np.array(times), np.stack(poses), np.stack(hands))
+        elif capture:
             # Record the two-step cycle once (state 0 -> 1 -> 0) and replay it.
             self._step(0)
             self._step(1)
@@ -503,6 +517,7 @@ def run_trials(
     device: str | None = None,
     capture: bool = True,
     scenario: Scenario | None = None,
+    record_every: int = 0,
 ) -> TrialResult:
     """Run ``designs x objects x trials`` grasp trials as one batch of worlds.
 
@@ -516,6 +531,9 @@ def run_trials(
         device: Warp device, e.g. "cpu" or "cuda:0".
         scenario: the initial conditions to use instead of drawing them from ``seed`` (arrays of shape
             [len(objects), trials, ...], e.g. a drawn scenario with perturbed poses).
+        record_every: if k > 0, keep every k-th step's object pose and hand position (uncaptured, slower):
+            ``info["trajectory"]`` = {"time": [n] s, "body_q": [n, design_count, object_count, trials, 7],
+            "hand": [n, ..., 3]}.
     """
     space = design_space or DesignSpace()
     designs = space.validate(np.atleast_2d(designs), "designs")
@@ -537,13 +555,17 @@ def run_trials(
     # On the CPU the per-step state of a few hundred worlds no longer fits in cache; consecutive chunks
     # of worlds, each simulated to the end, run ~25% faster than one sweep over all (see docs/benchmarks.md).
     chunk = layout.world_count if dev.is_cuda else min(layout.world_count, CPU_CHUNK_WORLDS)
-    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen")}
+    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen", "traj_q", "traj_hand")}
     wall = 0.0
     for start in range(0, layout.world_count, chunk):
         sel = slice(start, min(start + chunk, layout.world_count))
         sim = get_simulator(sel.stop - sel.start, p.sim, device)
         sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial)
-        wall += sim.run(capture=capture)
+        wall += sim.run(capture=capture, record_every=record_every)
+        if record_every:
+            times, poses, hands = sim.trajectory
+            out["traj_q"].append(poses)
+            out["traj_hand"].append(hands)
         # On the CPU .numpy() is a view of Warp's memory, which the next chunk on this simulator
         # overwrites: copy.
         out["q"].append(sim.states[0].body_q.numpy().copy())
@@ -552,7 +574,14 @@ def run_trials(
         out["nonfinite"].append(sim.nonfinite.numpy().copy())
         out["pen"].append(sim.penetration.numpy().copy())
         out["hold_pen"].append(sim.hold_penetration.numpy().copy())
-    cat = {k: np.concatenate(v) for k, v in out.items()}
+    cat = {k: np.concatenate(v) for k, v in out.items() if not k.startswith("traj")}
+    info = {"preset": p.name, "difficulty": difficulty, "seed": seed, "device": str(sim.device)}
+    if record_every:
+        info["trajectory"] = {
+            "time": times,
+            "body_q": layout.unflatten(np.concatenate(out["traj_q"], axis=1).transpose(1, 0, 2)).transpose(3, 0, 1, 2, 4),
+            "hand": layout.unflatten(np.concatenate(out["traj_hand"], axis=1).transpose(1, 0, 2)).transpose(3, 0, 1, 2, 4),
+        }
     q = cat["q"]
     grasp = layout.unflatten(cat["grasp"].astype(bool))
     shake = layout.unflatten(cat["shake"].astype(bool))
@@ -573,5 +602,5 @@ def run_trials(
         nonfinite=nonfinite,
         scenario=scenario,
         wall_time=wall,
-        info={"preset": p.name, "difficulty": difficulty, "seed": seed, "device": str(sim.device)},
+        info=info,
     )

@@ -26,8 +26,9 @@ The model, per environment (``SPACING`` apart along x, many environments in one 
   with 100 iterations and 50 line-search iterations (a pyramidal cone, impratio 1 or 10 line-search
   iterations broke grasps in the bench reference).
 - **labels** as wgripper: rest height = COM z at t = 0.2 s; grasp at t = 2.0 s if COM z > rest +
-  grasp_margin; shake at t = 3.0 s if grasp, still lifted and |COM - pinch| < shake_radius, with pinch the
-  actual palm position minus (0, 0, FINGER_DROP).
+  grasp_margin; shake at t = 3.0 s if grasp, still lifted and the object moved less than shake_radius in
+  the hand since t = 2.0 s: |(COM - pinch) - (COM - pinch at t = 2.0)| < shake_radius (PROTOCOL v3), with
+  pinch the actual palm position minus (0, 0, FINGER_DROP).
 
 Timing note: control targets are the schedule at the end of each MuJoCo step, t = (k + 1) dt for step k.
 """
@@ -686,13 +687,16 @@ def run_mujoco_trials(
         for env_i, env in enumerate(envs):
             o, k = env.obj, env.trial
             com_g = qpos_grasp[env.qpos_object:env.qpos_object + 3]
+            pinch_g = qpos_grasp[qh[env_i]:qh[env_i] + 3] - (0.0, 0.0, FINGER_DROP)
             com = d.qpos[env.qpos_object:env.qpos_object + 3] - (ex[env_i], 0.0, 0.0)
             palm = d.qpos[qh[env_i]:qh[env_i] + 3].copy()
             pinch = palm - (0.0, 0.0, FINGER_DROP)
             g = bool(com_g[2] > rest[env_i] + trial.grasp_margin)
             lifted = com[2] > rest[env_i] + trial.grasp_margin
             grasp[o, k] = g
-            shake[o, k] = g and lifted and bool(np.linalg.norm(com - pinch) < trial.shake_radius)
+            # PROTOCOL v3: moved less than shake_radius in the hand since the grasp test (t = 2.0).
+            moved = (com - pinch) - (com_g - (ex[env_i], 0.0, 0.0) - pinch_g)
+            shake[o, k] = g and lifted and bool(np.linalg.norm(moved) < trial.shake_radius)
             out["rest_z"][o, k] = rest[env_i]
             out["final_slide"][o, k] = d.qpos[env.qpos_finger[0]]
             out["hold_penetration"][o, k] = max(0.0, pen[env_i])

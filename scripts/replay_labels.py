@@ -1,0 +1,97 @@
+"""Replay a cross-check's trials in wgripper with other numerics; agreement with its stored MuJoCo labels.
+
+    python scripts/replay_labels.py runs/fig2v3/boxes-es-s0/crosscheck.json dt=0.002 contact_stiffness=4e4
+    python scripts/replay_labels.py docs/results/v2/crosscheck_bottles.json --design designed torsion_length=0.02
+
+A cheap way to try a setting against the reference engine: MuJoCo is not rerun, its per-trial labels
+come from the report of ``scripts/crosscheck_mujoco.py`` (which names its dataset, objects, seed,
+trials per object and difficulty; a report made with ``--run`` also has the run's design). Every
+KEY=VALUE is a TrialConfig or SimConfig field (``wgripper.config.get_preset``). Prints JSON: both
+engines' rates, per-trial agreement, non-finite worlds, hold penetration. The labels compared are those
+of the protocol version the report was made under, so compare only reports of the code's version.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def main(argv=None) -> int:
+    import numpy as np
+
+    from wgripper.config import get_preset
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.gripper.io import load_design
+    from wgripper.objects.datasets import load_dataset
+    from wgripper.sim.scenario import make_scenario
+    from wgripper.sim.trials import run_trials
+    from wgripper.util import quiet_warp
+
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("report", help="a crosscheck_mujoco.py JSON report")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="TrialConfig / SimConfig fields")
+    p.add_argument("--design", choices=["flat", "designed"], default="flat",
+                   help="which fingers to replay ('designed' needs a report made with --run)")
+    args = p.parse_args(argv)
+    path = Path(args.report)
+    if not path.is_file():
+        p.error(f"report {path} does not exist")
+    rep = json.loads(path.read_text())
+    over = {}
+    for item in args.overrides:
+        key, sep, value = item.partition("=")
+        if not sep:
+            p.error(f"override {item!r} is not KEY=VALUE")
+        try:
+            over[key] = float(value)
+        except ValueError:
+            p.error(f"override {key}: {value!r} is not a number")
+    quiet_warp()
+    names = [o["name"] for o in rep["objects"]]
+    if "run" in rep and rep.get("split") in ("test", "train") and (Path(rep["run"]) / "config.toml").is_file():
+        from wgripper.search.design_run import CONFIG, DesignRunConfig, run_objects
+
+        cfg = DesignRunConfig.from_toml(Path(rep["run"]) / CONFIG)
+        train, test = run_objects(cfg)
+        pool = (test if rep["split"] == "test" else train).objects
+        base = cfg.protocol()
+    else:
+        pool = load_dataset(rep["dataset"]).objects
+        base = get_preset(rep.get("preset", "design") if isinstance(rep.get("preset"), str) else "design")
+    by_name = {o.name: o for o in pool}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        p.error(f"{path}: objects {missing[:3]} are not in dataset {rep['dataset']!r}")
+    objs = [by_name[n] for n in names]
+    preset = get_preset(base, **over)
+    trials = int(rep["trials_per_object"])
+    if args.design == "designed":
+        if "run" not in rep:
+            p.error("--design designed needs a report made with --run")
+        u, space = load_design(rep["run"])
+    else:
+        space = DesignSpace()
+        u = space.neutral
+    scenario = make_scenario(objs, trials, preset.trial, float(rep["difficulty"]), int(rep["seed"]))
+    res = run_trials(u, objs, trials, float(rep["difficulty"]), preset, scenario=scenario, design_space=space)
+    g, s = res.grasp[0], res.shake[0]
+    per = {(t["object"], t["trial"]): t[args.design]["mujoco"] for t in rep["trials"]}
+    mg = np.array([[per[(n, k)]["grasp"] for k in range(trials)] for n in names])
+    ms = np.array([[per[(n, k)]["shake"] for k in range(trials)] for n in names])
+    pen = res.hold_penetration[0][g]
+    print(json.dumps({
+        "report": str(path), "design": args.design, "overrides": over,
+        "wgripper": {"grasp": float(g.mean()), "shake": float(s.mean())},
+        "mujoco": {"grasp": float(mg.mean()), "shake": float(ms.mean())},
+        "agreement": {"grasp": float((g == mg).mean()), "shake": float((s == ms).mean())},
+        "nonfinite": int(res.nonfinite.sum()),
+        "hold_penetration_p95_mm": float(np.percentile(pen, 95) * 1000) if pen.size else None,
+    }, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

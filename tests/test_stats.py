@@ -1,0 +1,34 @@
+"""Intervals of success figures: objects are the sample, not their trials."""
+
+import numpy as np
+import pytest
+
+from wgripper.stats import OBJECT_INTERVAL, paired_gain, success_table
+
+
+def test_object_intervals_see_spread_between_objects_that_per_trial_intervals_miss():
+    # 20 objects, 64 trials each: half the objects always succeed, half never. Per trial that looks like
+    # 1,280 coin flips (interval +-0.03); over objects it is 20 draws of 0 or 1 (about +-0.2).
+    score = np.repeat(np.array([1.0, 0.0] * 10)[:, None], 64, axis=1)
+    per_object = success_table(score, score > 0.5, score > 0.5)
+    pooled = success_table(score.ravel(), score.ravel() > 0.5, score.ravel() > 0.5)
+    assert per_object["interval"] == OBJECT_INTERVAL and per_object["objects"] == 20
+    assert per_object["score"] == pooled["score"] == 0.5
+    width = per_object["score_ci"][1] - per_object["score_ci"][0]
+    assert width > 0.3 and pooled["score_ci"][1] - pooled["score_ci"][0] < 0.1
+    for key in ("grasp", "shake"):
+        lo, hi = per_object[f"{key}_ci"]
+        assert lo < 0.5 < hi and hi - lo > 0.3
+
+
+def test_paired_gain_resamples_objects_and_refuses_flat_trials():
+    rng = np.random.default_rng(0)
+    neutral = (rng.random((20, 8)) < 0.5).astype(float)
+    designed = neutral.copy()
+    designed[:5] = 1.0  # the design helps on 5 objects only
+    g = paired_gain(designed, neutral)
+    assert g["score"] == pytest.approx((designed - neutral).mean())
+    assert g["score_ci"][0] <= g["score"] <= g["score_ci"][1] and g["interval"] == OBJECT_INTERVAL
+    assert paired_gain(neutral, neutral)["score_ci"] == [0.0, 0.0]
+    with pytest.raises(ValueError, match="per-object trials"):
+        paired_gain(designed.ravel(), neutral.ravel())
