@@ -4,7 +4,7 @@
     python scripts/health_check.py --trials 4 --designs 4 --workers 2 --folder runs/random_urdfs --json
 
 Each dataset is simulated with flat fingers and ``--designs - 1`` random designs around them (sigma 0.15
-in the normalised design space, seeded), at d = D = 1.0 m/s, on the design preset (PROTOCOL v2). It
+in the normalised design space, seeded), at d = D = 1.0 m/s, on the design preset (the protocol the code implements). It
 prints, per dataset and in total: trials, non-finite worlds, grasp and shake rates, and the deepest
 finger or palm contact during the hold (1.85-2.0 s) over the grasped trials (95th percentile and
 maximum), which docs/protocol.md ("Contact") bounds at 1 mm in 95% of them.

@@ -115,6 +115,8 @@ def _row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
             cc = crosscheck_run(run, summary["trials_per_object"])
             write_json(path, cc)
         g = cc["gain"]
+        # The replay draws its own held-out trials (seed + trials per object): both engines' gains on them.
+        row["replay_gain"] = {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]}
         row["mujoco_gain"] = {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}
         row["agreement"] = {d: {k: cc["agreement"][d][k] for k in ("grasp", "shake")} for d in ("flat", "designed")}
     return row
@@ -148,6 +150,7 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
                 "wall_s": spread([r["wall_s"] for r in rs]),
             }
             if all("mujoco_gain" in r for r in rs):
+                row[method]["replay_gain"] = spread([r["replay_gain"]["score"] for r in rs])
                 row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
                 row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
                 row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
@@ -175,21 +178,26 @@ def _markdown(table: dict, budget: str, seeds: list[int]) -> str:
              f"{', '.join(map(str, seeds))}: mean over seeds [min, max]; 'CI > 0' counts the seeds whose 95% "
              "interval over test objects excludes zero; 'selected' takes, per seed, the method whose best design "
              "scored higher on the training objects.", "",
-             "| dataset | neutral | method | designed | gain (wgripper) | CI > 0 | gain (MuJoCo) | CI > 0 | wall s |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "The MuJoCo columns replay other held-out trials of the same test objects (the cross-check's seed): "
+             "wgripper's gain on those trials stands beside MuJoCo's.", "",
+             "| dataset | neutral | method | designed | gain (wgripper) | CI > 0 | replayed: wgripper | replayed: MuJoCo "
+             "| CI > 0 | wall s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for name, row in table.items():
         for method in [m for m in METHODS if m in row]:
             r = row[method]
-            mj = (_fmt(r["mujoco_gain"]), f"{r['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])}") \
-                if "mujoco_gain" in r else ("", "")
+            mj = ("", "", "")
+            if "mujoco_gain" in r:
+                mj = (_fmt(r["replay_gain"]), _fmt(r["mujoco_gain"]),
+                      f"{r['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])}")
             lines.append(f"| {name} | {r['neutral']['mean']:.3f} | {method.upper()} | {r['designed']['mean']:.3f} "
                          f"| {_fmt(r['gain'])} | {r['gain_ci_excludes_zero']}/{len(r['seeds'])} | {mj[0]} | {mj[1]} "
-                         f"| {r['wall_s']['mean']:.0f} |")
+                         f"| {mj[2]} | {r['wall_s']['mean']:.0f} |")
         if "selected" in row:
             sel = row["selected"]
             mj = _fmt(sel["mujoco_gain"]) if "mujoco_gain" in sel else ""
             lines.append(f"| {name} | | selected ({'/'.join(m.upper() for m in sel['methods'])}) | "
-                         f"| {_fmt(sel['gain'])} | | {mj} | | |")
+                         f"| {_fmt(sel['gain'])} | | | {mj} | | |")
     lines.append("")
     return "\n".join(lines)
 

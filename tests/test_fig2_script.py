@@ -22,6 +22,7 @@ def _run(method, seed, gain, train, mj=None):
            "train_score": train, "wall_s": 600.0}
     if mj is not None:
         row["mujoco_gain"] = {"score": mj, "score_ci": [mj - 0.01, mj + 0.01]}
+        row["replay_gain"] = {"score": gain, "score_ci": [gain - 0.05, gain + 0.05]}
     return row
 
 
@@ -36,7 +37,8 @@ def test_selection_uses_training_scores_never_test_gains(fig2):
     assert table["es"]["gain_ci_excludes_zero"] == 2 and table["cl"]["gain_ci_excludes_zero"] == 1
     assert table["es"]["mujoco_gain"]["per_seed"] == [0.05, 0.15] and table["es"]["mujoco_gain_ci_excludes_zero"] == 2
     md = fig2._markdown(fig2.aggregate(runs, [0, 1], ["es", "cl"]), "default", [0, 1])
-    assert "| boxes | 0.500 | ES | 0.650 | +0.150 [+0.100, +0.200] | 2/2 | +0.100 [+0.050, +0.150] | 2/2 | 600 |" in md
+    assert ("| boxes | 0.500 | ES | 0.650 | +0.150 [+0.100, +0.200] | 2/2 | +0.150 [+0.100, +0.200] "
+            "| +0.100 [+0.050, +0.150] | 2/2 | 600 |") in md
 
 
 def test_seed_lists_are_checked(fig2):
