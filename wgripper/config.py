@@ -124,8 +124,9 @@ class SimConfig:
     A pair's stiffness does not grow with the number of samples touching (``kernels.finger_contact``),
     and the implicit contact step (``kernels.contact_solve``) keeps it stable at any object mass: at
     4e4 N/m, 15 N presses 0.4 mm deep (the protocol's rigid limit is 1 mm while holding; measured hold
-    penetration p95 0.85 mm over 53,928 trials, 0.96 on chairs). Chosen with dt on training objects (k = 2e4 to 5e4 at 2 ms agree with
-    MuJoCo as well as 1e5 at 1 ms; 2e4 sinks past 1 mm, 4e4 keeps the most margin under it)."""
+    penetration p95 0.85 mm over 53,928 trials, 0.96 on chairs). Chosen with dt on training objects
+    (k = 2e4 to 5e4 at 2 ms agree with MuJoCo as well as 1e5 at 1 ms; 2e4 sinks past 1 mm, 4e4 keeps the
+    most margin under it)."""
     contact_damping_ratio: float = 0.3
     """Normal damping c = 2 * ratio * sqrt(k * mass) [1]."""
     friction_ratio: float = 0.2
