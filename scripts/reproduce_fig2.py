@@ -29,21 +29,19 @@ import sys
 import time
 from pathlib import Path
 
-METHODS = ("es", "cl")
-
 
 def _seeds(text: str) -> list[int]:
+    from wgripper.search.compare import parse_seeds
+
     try:
-        seeds = [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--seeds must be comma-separated integers, got {text!r}") from None
-    if not seeds or len(set(seeds)) != len(seeds):
-        raise argparse.ArgumentTypeError(f"--seeds must name distinct seeds, got {text!r}")
-    return seeds
+        return parse_seeds(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def main(argv=None) -> int:
     from wgripper.objects.datasets import BUILTIN
+    from wgripper.search.compare import METHODS, aggregate, markdown_table, run_row
     from wgripper.search.curriculum import CurriculumConfig
     from wgripper.search.design_run import BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design
     from wgripper.util import quiet_warp, write_json
@@ -52,7 +50,7 @@ def main(argv=None) -> int:
     p.add_argument("--budget", default="default", choices=sorted(BUDGETS))
     p.add_argument("--out", default="runs/fig2")
     p.add_argument("--datasets", default=",".join(BUILTIN))
-    p.add_argument("--methods", default=",".join(METHODS), help="es, cl or both (default: %(default)s)")
+    p.add_argument("--methods", default="es,cl", help="es, cl or both (default: %(default)s)")
     p.add_argument("--seeds", type=_seeds, default=[0, 1, 2], help="search seeds (default: 0,1,2)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--eval-trials", type=int, default=0,
@@ -83,7 +81,7 @@ def main(argv=None) -> int:
                 if args.eval_trials:
                     summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
                                "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
-                row = _row(run, summary, method, args.mujoco)
+                row = run_row(run, summary, method, args.mujoco)
                 runs[run.name] = {"dataset": name, "method": method, "seed": seed, **row}
                 mj = f", MuJoCo {row['mujoco_gain']['score']:+.3f}" if row.get("mujoco_gain") else ""
                 print(f"{run.name}: gain {row['gain']['score']:+.3f}{mj} ({time.time() - t0:.0f} s this call, "
@@ -91,115 +89,10 @@ def main(argv=None) -> int:
     table = aggregate(runs, args.seeds, methods)
     write_json(out / "fig2.json", {"budget": args.budget, "seeds": args.seeds, "eval_trials": args.eval_trials or None,
                                     "runs": runs, "datasets": table})
-    (out / "fig2.md").write_text(_markdown(table, args.budget, args.seeds))
+    (out / "fig2.md").write_text(markdown_table(table, args.budget, args.seeds))
     _plot(table, out / "fig2.png")
     print((out / "fig2.md").read_text())
     return 0
-
-
-def _row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
-    """One run's figures: held-out success and gain, the training score of its best design, and (with
-    ``mujoco``) its MuJoCo cross-check on the same held-out trials."""
-    best = json.loads((run / "best_design.json").read_text())
-    row = {"neutral": summary["neutral"], "designed": summary[method], "gain": summary["gain"],
-           "train_score": best["score"], "wall_s": summary["wall_s"],
-           "simulated_trials": summary["simulated_trials"], "trials_per_object": summary["trials_per_object"]}
-    if mujoco:
-        path = run / "crosscheck.json"
-        if path.is_file():
-            cc = json.loads(path.read_text())
-        else:
-            from wgripper.util import write_json
-            from wgripper.validate.crosscheck import crosscheck_run
-
-            cc = crosscheck_run(run, summary["trials_per_object"])
-            write_json(path, cc)
-        g = cc["gain"]
-        # The replay draws its own held-out trials (seed + trials per object): both engines' gains on them.
-        row["replay_gain"] = {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]}
-        row["mujoco_gain"] = {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}
-        row["agreement"] = {d: {k: cc["agreement"][d][k] for k in ("grasp", "shake")} for d in ("flat", "designed")}
-    return row
-
-
-def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
-    """Per dataset and method: the gain's mean over seeds, min and max, and every seed's value (wgripper
-    and, where replayed, MuJoCo); and 'selected', per seed the method with the higher training score."""
-    import numpy as np
-
-    table: dict[str, dict] = {}
-    for r in runs.values():
-        table.setdefault(r["dataset"], {}).setdefault(r["method"], []).append(r)
-
-    def spread(values):
-        v = np.asarray(values, dtype=float)
-        return {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max()), "per_seed": v.tolist()}
-
-    out = {}
-    for name, by_method in table.items():
-        row = {}
-        for method, rs in by_method.items():
-            rs = sorted(rs, key=lambda r: r["seed"])
-            row[method] = {
-                "seeds": [r["seed"] for r in rs],
-                "neutral": spread([r["neutral"]["score"] for r in rs]),
-                "designed": spread([r["designed"]["score"] for r in rs]),
-                "gain": spread([r["gain"]["score"] for r in rs]),
-                "gain_ci": [r["gain"]["score_ci"] for r in rs],
-                "gain_ci_excludes_zero": sum(r["gain"]["score_ci"][0] > 0 for r in rs),
-                "wall_s": spread([r["wall_s"] for r in rs]),
-            }
-            if all("mujoco_gain" in r for r in rs):
-                row[method]["replay_gain"] = spread([r["replay_gain"]["score"] for r in rs])
-                row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
-                row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
-                row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
-        if len(by_method) == len(methods) > 1:
-            picks = []
-            for seed in seeds:
-                cand = [r for rs in by_method.values() for r in rs if r["seed"] == seed]
-                if len(cand) == len(methods):
-                    picks.append(max(cand, key=lambda r: r["train_score"]))
-            if picks:
-                row["selected"] = {"methods": [r["method"] for r in picks],
-                                   "gain": spread([r["gain"]["score"] for r in picks])}
-                if all("mujoco_gain" in r for r in picks):
-                    row["selected"]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in picks])
-        out[name] = row
-    return out
-
-
-def _fmt(s: dict) -> str:
-    return f"{s['mean']:+.3f} [{s['min']:+.3f}, {s['max']:+.3f}]"
-
-
-def _markdown(table: dict, budget: str, seeds: list[int]) -> str:
-    lines = [f"Held-out gain over neutral (paired, score = (grasp + shake) / 2), budget `{budget}`, seeds "
-             f"{', '.join(map(str, seeds))}: mean over seeds [min, max]; 'CI > 0' counts the seeds whose 95% "
-             "interval over test objects excludes zero; 'selected' takes, per seed, the method whose best design "
-             "scored higher on the training objects.", "",
-             "The MuJoCo columns replay other held-out trials of the same test objects (the cross-check's seed): "
-             "wgripper's gain on those trials stands beside MuJoCo's.", "",
-             "| dataset | neutral | method | designed | gain (wgripper) | CI > 0 | replayed: wgripper | replayed: MuJoCo "
-             "| CI > 0 | wall s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    for name, row in table.items():
-        for method in [m for m in METHODS if m in row]:
-            r = row[method]
-            mj = ("", "", "")
-            if "mujoco_gain" in r:
-                mj = (_fmt(r["replay_gain"]), _fmt(r["mujoco_gain"]),
-                      f"{r['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])}")
-            lines.append(f"| {name} | {r['neutral']['mean']:.3f} | {method.upper()} | {r['designed']['mean']:.3f} "
-                         f"| {_fmt(r['gain'])} | {r['gain_ci_excludes_zero']}/{len(r['seeds'])} | {mj[0]} | {mj[1]} "
-                         f"| {mj[2]} | {r['wall_s']['mean']:.0f} |")
-        if "selected" in row:
-            sel = row["selected"]
-            mj = _fmt(sel["mujoco_gain"]) if "mujoco_gain" in sel else ""
-            lines.append(f"| {name} | | selected ({'/'.join(m.upper() for m in sel['methods'])}) | "
-                         f"| {_fmt(sel['gain'])} | | | {mj} | | |")
-    lines.append("")
-    return "\n".join(lines)
 
 
 def _plot(table: dict, path: Path) -> None:
@@ -212,6 +105,8 @@ def _plot(table: dict, path: Path) -> None:
     import numpy as np
 
     names = list(table)
+    from wgripper.search.compare import METHODS
+
     series = [(m, e) for m in METHODS for e in ("gain", "mujoco_gain")
               if any(m in table[n] and e in table[n][m] for n in names)]
     if not series:

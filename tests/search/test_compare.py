@@ -1,19 +1,9 @@
-"""scripts/reproduce_fig2.py's table: spread over seeds, and the method chosen on training scores only."""
-
-import importlib.util
-from pathlib import Path
+"""The seed table of scripts/reproduce_fig2.py (wgripper.search.compare): spread over seeds, and the method
+chosen on training scores only."""
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "reproduce_fig2.py"
-
-
-@pytest.fixture(scope="module")
-def fig2():
-    spec = importlib.util.spec_from_file_location("reproduce_fig2", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+from wgripper.search import compare as fig2
 
 
 def _run(method, seed, gain, train, mj=None):
@@ -26,7 +16,7 @@ def _run(method, seed, gain, train, mj=None):
     return row
 
 
-def test_selection_uses_training_scores_never_test_gains(fig2):
+def test_selection_uses_training_scores_never_test_gains():
     # Seed 0: CL has the higher test gain but the lower training score, so ES is selected.
     runs = {"a": _run("es", 0, 0.10, 0.9, 0.05), "b": _run("cl", 0, 0.30, 0.8, 0.20),
             "c": _run("es", 1, 0.20, 0.7, 0.15), "d": _run("cl", 1, 0.00, 0.9, 0.00)}
@@ -36,13 +26,13 @@ def test_selection_uses_training_scores_never_test_gains(fig2):
     assert table["es"]["gain"] == {"mean": pytest.approx(0.15), "min": 0.10, "max": 0.20, "per_seed": [0.10, 0.20]}
     assert table["es"]["gain_ci_excludes_zero"] == 2 and table["cl"]["gain_ci_excludes_zero"] == 1
     assert table["es"]["mujoco_gain"]["per_seed"] == [0.05, 0.15] and table["es"]["mujoco_gain_ci_excludes_zero"] == 2
-    md = fig2._markdown(fig2.aggregate(runs, [0, 1], ["es", "cl"]), "default", [0, 1])
+    md = fig2.markdown_table(fig2.aggregate(runs, [0, 1], ["es", "cl"]), "default", [0, 1])
     assert ("| boxes | 0.500 | ES | 0.650 | +0.150 [+0.100, +0.200] | 2/2 | +0.150 [+0.100, +0.200] "
             "| +0.100 [+0.050, +0.150] | 2/2 | 600 |") in md
 
 
-def test_seed_lists_are_checked(fig2):
-    assert fig2._seeds("0,1,2") == [0, 1, 2]
-    for bad in ("", "0,0", "a"):
-        with pytest.raises(Exception, match="--seeds"):
-            fig2._seeds(bad)
+def test_seed_lists_are_checked():
+    assert fig2.parse_seeds("0,1,2") == [0, 1, 2]
+    for bad, why in (("", "distinct"), ("0,0", "distinct"), ("a", "integers")):
+        with pytest.raises(ValueError, match=why):
+            fig2.parse_seeds(bad)
