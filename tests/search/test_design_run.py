@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from wgripper.search.design_run import BUDGETS, DesignRunConfig, reevaluate, run_design
+from wgripper.search.design_run import BUDGETS, DesignRunConfig, generation_seed, reevaluate, run_design, run_objects
+from wgripper.sim.trials import run_trials
 
 CFG = DesignRunConfig(dataset="boxes", dataset_count=5, seed=3, workers=1, search=BUDGETS["tiny"])
 
@@ -30,6 +31,15 @@ def test_resumed_run_continues_exactly(tmp_path):
     a = json.loads((straight / "best_design.json").read_text())["design"]
     b = json.loads((broken / "best_design.json").read_text())["design"]
     np.testing.assert_array_equal(a, b)
+
+    # The recorded score is the design's own at D on every training object (the final selection's
+    # trials), never a curriculum generation's score at d < D.
+    best = json.loads((straight / "best_design.json").read_text())
+    assert best["score_at"] == {"difficulty": CFG.curriculum.target, "objects": "every training object"}
+    train, _ = run_objects(CFG)
+    res = run_trials(np.array(best["design"]), train.objects, CFG.search.trials_per_object,
+                     CFG.curriculum.target, CFG.protocol(), seed=generation_seed(CFG.seed, 10**6))
+    assert best["score"] == pytest.approx(res.score.mean(), abs=1e-9)
 
     # The paired gain is the per-trial difference of the two designs on the same trials.
     g = summary["gain"]

@@ -29,7 +29,11 @@ def parse_seeds(text: str) -> list[int]:
 
 def run_row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
     """One run's figures: held-out success and gain, the training score of its best design, and (with
-    ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing)."""
+    ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing).
+
+    The training score is ``best_design.json``'s, at D on every training object for runs whose file says
+    so (``score_at``); older curriculum runs recorded a score at d < D there, so "selected" is only fair
+    between runs that carry ``score_at``."""
     best = json.loads((run / "best_design.json").read_text())
     row = {"neutral": summary["neutral"], "designed": summary[method], "gain": summary["gain"],
            "train_score": best["score"], "wall_s": summary["wall_s"],

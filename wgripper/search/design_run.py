@@ -363,7 +363,8 @@ def run_design(
 
     state = select_final(cfg, state, train, preset, space, progress=stage("final selection"))
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
-                score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"))
+                score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"),
+                score_at={"difficulty": cfg.curriculum.target, "objects": "every training object"})
     summary = final_evaluation(cfg, state, test, preset, space, progress=stage("held-out evaluation"),
                                held_out=held_out_kind(train, test))
     if cfg.evaluation.robustness:
@@ -477,12 +478,14 @@ def _truncate_generations(path: Path, generations: int) -> None:
 
 def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset, space: DesignSpace,
                  progress: Callable[[int, int], None] | None = None) -> RunState:
-    """Incumbent against the final CMA-ES mean on every training object at d = D (fresh seed)."""
+    """Incumbent against the final CMA-ES mean on every training object at d = D (fresh seed).
+
+    The winner's score here becomes the incumbent's recorded score (``best_design.json``), so runs of
+    either method record their design's training score at D: until 2026-12-15 an incumbent that won kept
+    its last generation's score, which a curriculum run measured at its current d < D (0.938 at d = 0.63
+    for a design that scored 0.800 here), flattering the curriculum in any comparison of recorded scores.
+    """
     mean = np.clip(np.asarray(state.es.mean), 0.0, 1.0)
-    if np.array_equal(mean, state.incumbent):
-        if progress is not None:
-            progress(0, 0)
-        return state
     seed = generation_seed(cfg.seed, 10**6)
     with _executor(cfg, train, preset) as ex:
         req = BatchRequest(np.stack([state.incumbent, mean]), tuple(range(len(train))),
@@ -491,7 +494,8 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset, s
     s_inc, s_mean = res.score.mean(axis=(1, 2))
     state = copy.deepcopy(state)
     if s_mean > s_inc:
-        state.incumbent, state.incumbent_score = mean, float(s_mean)
+        state.incumbent = mean
+    state.incumbent_score = float(max(s_inc, s_mean))
     state.history[-1]["selected"] = "cma_mean" if s_mean > s_inc else "incumbent"
     state.history[-1]["validation"] = {"incumbent": float(s_inc), "cma_mean": float(s_mean)}
     log.info("final selection on %d training objects at D: incumbent %.3f, CMA mean %.3f", len(train), s_inc, s_mean)
