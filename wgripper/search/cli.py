@@ -163,6 +163,9 @@ def cmd_design(args: argparse.Namespace) -> int:
         print("robustness, the same held-out trials:")
         print("\n".join(format_robustness(summary["robustness"], m)))
     print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
+    # A gain counts only if a reference engine shows it too (README, "Measured figures"): say how to check.
+    print("before printing these fingers, replay the held-out trials in MuJoCo (the 'validate' extra): "
+          f"python scripts/crosscheck_mujoco.py --run {args.out} --trials 8")
     return 0
 
 
