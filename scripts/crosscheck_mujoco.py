@@ -79,7 +79,7 @@ def main(argv=None) -> int:
         try:
             report = crosscheck_run(args.run, args.trials, split=args.split, seed=args.seed,
                                     difficulty=args.difficulty, max_objects=args.max_objects, **common)
-        except ValueError as e:
+        except (ValueError, FileNotFoundError) as e:
             raise SystemExit(f"--run: {e}") from None
         source = {}
     else:

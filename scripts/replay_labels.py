@@ -52,11 +52,12 @@ def main(argv=None) -> int:
     quiet_warp()
     names = [o["name"] for o in rep["objects"]]
     if "run" in rep and rep.get("split") in ("test", "train") and (Path(rep["run"]) / "config.toml").is_file():
-        from wgripper.search.design_run import CONFIG, DesignRunConfig, run_objects
+        from wgripper.search.design_run import CONFIG, DesignRunConfig
+        from wgripper.validate.crosscheck import split_objects
 
+        # The report's labels are of the version it was made under (module text), so no version check.
         cfg = DesignRunConfig.from_toml(Path(rep["run"]) / CONFIG)
-        train, test = run_objects(cfg)
-        pool = (test if rep["split"] == "test" else train).objects
+        pool = split_objects(cfg, rep["split"])
         base = cfg.protocol()
     else:
         pool = load_dataset(rep["dataset"]).objects

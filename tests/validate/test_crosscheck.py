@@ -50,3 +50,20 @@ def test_crosscheck_reports_labels_of_both_engines(bench):
     assert rep["finger_pieces"]["designed"]["max_deviation_mm"] <= 0.5
     assert [o["representation"] for o in rep["objects"]] == ["hull", "hull"]
     assert rep["timing"]["mujoco_trials_per_s"] > 0
+
+
+def test_a_run_of_another_protocol_version_is_refused(tmp_path):
+    # Its labels would be this version's: the replay refuses it before simulating anything.
+    from wgripper.config import PROTOCOL_VERSION
+    from wgripper.search.design_run import DesignRunConfig
+    from wgripper.validate.crosscheck import crosscheck_run
+
+    run = tmp_path / "old"
+    run.mkdir()
+    text = DesignRunConfig(dataset="boxes").to_toml()
+    assert f"protocol_version = {PROTOCOL_VERSION}" in text
+    (run / "config.toml").write_text(text.replace(f"protocol_version = {PROTOCOL_VERSION}", "protocol_version = 2"))
+    with pytest.raises(ValueError, match=f"PROTOCOL v2, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
+        crosscheck_run(run, 2)
+    with pytest.raises(FileNotFoundError, match="not a design run"):
+        crosscheck_run(tmp_path / "missing", 2)

@@ -228,6 +228,14 @@ def load_run_config(run: str | Path, todo: str) -> DesignRunConfig:
     return DesignRunConfig.from_toml(run / CONFIG)
 
 
+def heldout_seed(cfg: DesignRunConfig, trials_per_object: int, seed_offset: int | None = None) -> int:
+    """The seed of a re-evaluation of a finished run with ``trials_per_object`` trials per test object:
+    run seed + ``seed_offset``, by default the run's evaluation offset + the trial count (so its trials
+    differ from the run's own evaluation)."""
+    offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
+    return cfg.seed + offset
+
+
 def generation_seed(seed: int, generation: int) -> int:
     """Fresh trial randomness per generation, reproducible from the run seed."""
     digest = hashlib.sha256(f"gen/{seed}/{generation}".encode()).digest()
@@ -588,9 +596,9 @@ def reevaluate(out: str | Path, trials_per_object: int, *, seed_offset: int | No
         cfg = dataclass_replace(cfg, device=device)
     u, space = load_design(out)
     train, test = run_objects(cfg)
-    offset = cfg.evaluation.seed_offset + trials_per_object if seed_offset is None else seed_offset
-    result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object, cfg.seed + offset,
-                                progress=progress, held_out=held_out_kind(train, test))
+    result = heldout_comparison(cfg, u, test, cfg.protocol(), space, trials_per_object,
+                                heldout_seed(cfg, trials_per_object, seed_offset), progress=progress,
+                                held_out=held_out_kind(train, test))
     result["gripper"] = get_gripper(cfg.gripper).describe()
     result.update(provenance.record(space))
     write_json(path, result)

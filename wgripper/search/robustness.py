@@ -91,7 +91,7 @@ def robustness(
         with make_executor(objects.objects, p, workers, device=device, kind=executor, address=address or None) as ex:
             req = BatchRequest(designs, tuple(range(n_obj)), trials_per_object, difficulty, seed, space)
             res = evaluate_with_progress(ex, req, step)
-            rows.append({
+        rows.append({
             "name": cond.name, "mu": p.trial.mu, "grip_force": p.trial.grip_force,
             "neutral": success_table(res.score[0], res.grasp[0], res.shake[0]),
             method: success_table(res.score[1], res.grasp[1], res.shake[1]),

@@ -555,7 +555,8 @@ def run_trials(
     # On the CPU the per-step state of a few hundred worlds no longer fits in cache; consecutive chunks
     # of worlds, each simulated to the end, run ~25% faster than one sweep over all (see docs/benchmarks.md).
     chunk = layout.world_count if dev.is_cuda else min(layout.world_count, CPU_CHUNK_WORLDS)
-    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen", "traj_q", "traj_hand")}
+    out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen")}
+    traj_q, traj_hand = [], []
     wall = 0.0
     for start in range(0, layout.world_count, chunk):
         sel = slice(start, min(start + chunk, layout.world_count))
@@ -564,8 +565,8 @@ def run_trials(
         wall += sim.run(capture=capture, record_every=record_every)
         if record_every:
             times, poses, hands = sim.trajectory
-            out["traj_q"].append(poses)
-            out["traj_hand"].append(hands)
+            traj_q.append(poses)
+            traj_hand.append(hands)
         # On the CPU .numpy() is a view of Warp's memory, which the next chunk on this simulator
         # overwrites: copy.
         out["q"].append(sim.states[0].body_q.numpy().copy())
@@ -574,14 +575,15 @@ def run_trials(
         out["nonfinite"].append(sim.nonfinite.numpy().copy())
         out["pen"].append(sim.penetration.numpy().copy())
         out["hold_pen"].append(sim.hold_penetration.numpy().copy())
-    cat = {k: np.concatenate(v) for k, v in out.items() if not k.startswith("traj")}
+    cat = {k: np.concatenate(v) for k, v in out.items()}
     info = {"preset": p.name, "difficulty": difficulty, "seed": seed, "device": str(sim.device)}
     if record_every:
-        info["trajectory"] = {
-            "time": times,
-            "body_q": layout.unflatten(np.concatenate(out["traj_q"], axis=1).transpose(1, 0, 2)).transpose(3, 0, 1, 2, 4),
-            "hand": layout.unflatten(np.concatenate(out["traj_hand"], axis=1).transpose(1, 0, 2)).transpose(3, 0, 1, 2, 4),
-        }
+        def per_world(parts: list[np.ndarray]) -> np.ndarray:
+            # Chunks are consecutive worlds: join them along the world axis, split it as unflatten does.
+            joined = np.concatenate(parts, axis=1)
+            return joined.reshape(joined.shape[0], *layout.shape, joined.shape[-1])
+
+        info["trajectory"] = {"time": times, "body_q": per_world(traj_q), "hand": per_world(traj_hand)}
     q = cat["q"]
     grasp = layout.unflatten(cat["grasp"].astype(bool))
     shake = layout.unflatten(cat["shake"].astype(bool))

@@ -202,35 +202,38 @@ def crosscheck(
     return report
 
 
-def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = None,
-                   difficulty: float | None = None, max_objects: int | None = None, **kwargs) -> dict:
-    """``crosscheck`` of a finished design run's best design on the trials ``design_run.reevaluate`` would
-    draw: the run's config, best design, objects of ``split`` ('test', 'train' or 'all'), target difficulty
-    and held-out seed (run seed + evaluation seed offset + ``trials``, unless ``seed`` is given).
-    ``kwargs`` go to ``crosscheck``. The report also names the run, its dataset and the split."""
-    from pathlib import Path
-
-    from ..gripper.io import load_design
+def split_objects(cfg, split: str, max_objects: int | None = None) -> list[PreparedObject]:
+    """The objects of design run config ``cfg`` in ``split``: 'test' and 'train' as the run split them
+    (``design_run.run_objects``), 'all' the whole dataset; at most ``max_objects`` of them."""
     from ..objects.datasets import load_dataset
-    from ..search.design_run import CONFIG, DesignRunConfig, run_objects
+    from ..search.design_run import run_objects
 
-    run = Path(run)
-    if not (run / CONFIG).is_file():
-        raise ValueError(f"{run}: not a design run directory (no {CONFIG})")
     if split not in ("test", "train", "all"):
         raise ValueError(f"split must be 'test', 'train' or 'all', got {split!r}")
-    cfg = DesignRunConfig.from_toml(run / CONFIG)
-    u, space = load_design(run)
     if split == "all":
         objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None).objects
     else:
         train, test = run_objects(cfg)
         objs = (test if split == "test" else train).objects
-    if max_objects:
-        objs = objs[:max_objects]
+    return objs[:max_objects] if max_objects else objs
+
+
+def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = None,
+                   difficulty: float | None = None, max_objects: int | None = None, **kwargs) -> dict:
+    """``crosscheck`` of a finished design run's best design on the trials ``design_run.reevaluate`` would
+    draw: the run's config, best design, objects of ``split`` ('test', 'train' or 'all'), target difficulty
+    and held-out seed (``design_run.heldout_seed``, unless ``seed`` is given). A run made under another
+    protocol version is refused. ``kwargs`` go to ``crosscheck``. The report also names the run, its
+    dataset and the split."""
+    from ..gripper.io import load_design
+    from ..search.design_run import heldout_seed, load_run_config
+
+    cfg = load_run_config(run, "its labels would be this version's; replay a run of this version")
+    u, space = load_design(run)
+    objs = split_objects(cfg, split, max_objects)
     if not objs:
         raise ValueError(f"{run}: no objects in split {split!r}")
-    seed = seed if seed is not None else cfg.seed + cfg.evaluation.seed_offset + trials
+    seed = seed if seed is not None else heldout_seed(cfg, trials)
     difficulty = difficulty if difficulty is not None else cfg.curriculum.target
     report = crosscheck(objs, u, trials, cfg.protocol(), difficulty, seed, space=space, **kwargs)
     return {"run": str(run), "dataset": cfg.dataset, "split": split, **report}
