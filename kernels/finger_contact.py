@@ -14,18 +14,33 @@ moves along the finger's normal). A face sample whose normal disagrees with the 
 45 degrees (a top-face sample next to an edge that is pressed into a finger's side) is treated as a
 feature.
 
+**Contacts keep where they came in.** A feature sample inside a finger solid is pushed out through the
+face it entered by (``finger_solid_depth``, the face kept in ``StepBuffers.face``), not the nearest one;
+a finger sample that entered an object face to face keeps that face's plane once the object's distance
+gradient turns past 45 degrees from it (``finger_push``). Both are what a rigid body resting on a face
+does; with the nearest face, a fingertip that lands on a box's edge a few mm past its side sank under
+the hand's 500 N, met a nearer sideways face and slid down past the box, where MuJoCo stops on the edge
+(designed fingers grew such proud tips and won in wgripper alone). Past ``SimConfig.hardening_depth`` a
+sample's spring stiffens (``hardening_ratio``), so such a landing holds within a few mm.
+
+**Torsion at the patch's radius.** A pair's torsional lever is torsion_length plus the rms radius of its
+contact patch about the patch's centre (``patch_lever``, ``SimConfig.patch_torsion``), measured in the
+first pass from the pair's moments: rigid engines resolve a face-on-face patch into its corners, whose
+friction resists a spin about the normal at the corner radius, about twice the samples' mean radius.
+
 **Stiffness per touching pair, not per sample.** The normal force of a sample i in contact with pair p
 (left finger, right finger, floor, palm) is w_i (k d_i - c v_n,i) with w_i = a_i d_i / S_p, where d_i is
 its depth, a_i its area weight and S_p = sum_j a_j d_j over the pair's samples in contact. The pair's
 total force is k sum a d^2 / sum a d, a depth between the mean and the deepest, so a pair is as stiff
 with one corner touching as with a whole face: a corner pressed with 15 N sinks as little as a face.
-It takes two passes: ``accumulate_pair_depth`` sums S_p, ``eval_contact`` applies the forces. The
-stiffness (``SimConfig.contact_stiffness``) is far beyond what explicit integration of a light object
-carries, so ``contact_solve`` takes the springs implicitly.
+It takes two passes in each kernel: the first lists the samples in contact and sums S_p (and the
+patch moments), the second applies the forces. The stiffness (``SimConfig.contact_stiffness``) is far
+beyond what explicit integration of a light object carries, so ``contact_solve`` takes the springs
+implicitly.
 
 Friction is a tangential stick spring per sample with a Coulomb clamp at mu f_n, and torsional friction
-a stick twist clamped at mu x torsion_length x f_n (MuJoCo's condim 4), both weighted by w_i like the
-normal force. The forces sum to a wrench on the object (world frame, about the centre of mass, linear part first),
+a stick twist clamped at mu x lever x f_n (MuJoCo's condim 4; the lever is torsion_length plus the
+patch's radius, above), both weighted by w_i like the normal force. The forces sum to a wrench on the object (world frame, about the centre of mass, linear part first),
 their reactions to a generalised force on the coupled finger slide and a force on the hand; with them
 go the implicit weights that ``contact_solve`` uses to take the stiff springs implicitly.
 
@@ -77,6 +92,16 @@ FINGER_GROUP = 4
 TILE = wp.constant(FINGER_TILE)
 GROUP = wp.constant(FINGER_GROUP)
 
+FACE_NONE = wp.constant(-1)
+FACE_INNER = wp.constant(0)
+FACE_BACK = wp.constant(1)
+FACE_SIDE = wp.constant(2)
+FACE_TIP = wp.constant(3)
+"""Faces of a finger solid that an object sample can be inside of (``finger_solid_depth``)."""
+FACE_AGREEMENT = wp.constant(0.7071)
+"""cos 45 deg: a finger-surface sample inside the object is pushed along the object's normal while that
+stays within 45 degrees of the normal it met on entering, else out of its entry plane (``finger_push``)."""
+
 HOLD_START = wp.constant(1.85)
 HOLD_END = wp.constant(2.00)
 
@@ -89,16 +114,22 @@ def finger_solid_depth(
     p: wp.vec3,
     hand: wp.vec3,
     slide: float,
+    face_prev: int,
 ):
-    """(depth [m], outward unit normal of the nearest face) of world point p inside one finger's solid.
+    """(depth [m], outward unit normal, face) of world point p inside one finger's solid.
 
-    depth <= 0 means outside. Faces: the displaced inner face (depth measured along its normal), the
-    back, the two sides and the fingertip; the top is covered by the palm.
+    depth <= 0 means outside (face FACE_NONE). Faces: the displaced inner face (depth measured along its
+    normal), the back, the two sides and the fingertip; the top is covered by the palm. A point newly
+    inside is pushed out through its nearest face; one already inside at the previous step
+    (``face_prev`` >= 0) keeps the face it came in through. A fingertip that lands on a box's edge 1 mm
+    past the box's side is then held up by its tip face however deep the hand's 500 N press it, where
+    the nearest face would soon be the inner face and the finger would slide down past the box (in
+    MuJoCo it stops on the edge; docs/protocol.md, "Contact").
     """
     v = p[1] - hand[1]
     w = p[2] - (hand[2] - PAD_DROP)
     if wp.abs(v) >= PAD_HALF_WIDTH or wp.abs(w) >= PAD_HALF_HEIGHT:
-        return float(0.0), wp.vec3(0.0)
+        return float(0.0), wp.vec3(0.0), FACE_NONE
     sign = 1.0
     if finger == 1:
         sign = -1.0
@@ -106,25 +137,34 @@ def finger_solid_depth(
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
     a = sign * (p[0] - face_x)
     if a <= -PAD_THICKNESS or a >= FIELD_REACH:
-        return float(0.0), wp.vec3(0.0)
+        return float(0.0), wp.vec3(0.0), FACE_NONE
     hf = lookup_finger_field(field_table, design, finger, v, w)
     if a >= hf[0]:
-        return float(0.0), wp.vec3(0.0)
-    n = wp.normalize(wp.vec3(sign, -hf[1], -hf[2]))
-    depth = (hf[0] - a) * wp.abs(n[0])
+        return float(0.0), wp.vec3(0.0), FACE_NONE
+    n_inner = wp.normalize(wp.vec3(sign, -hf[1], -hf[2]))
+    d_inner = (hf[0] - a) * wp.abs(n_inner[0])
     d_back = a + PAD_THICKNESS
-    if d_back < depth:
-        depth = d_back
-        n = wp.vec3(-sign, 0.0, 0.0)
     d_side = PAD_HALF_WIDTH - wp.abs(v)
-    if d_side < depth:
-        depth = d_side
-        n = wp.vec3(0.0, wp.sign(v), 0.0)
     d_tip = w + PAD_HALF_HEIGHT
-    if d_tip < depth:
-        depth = d_tip
-        n = wp.vec3(0.0, 0.0, -1.0)
-    return depth, n
+    face = face_prev
+    if face == FACE_NONE:
+        face = FACE_INNER
+        depth = d_inner
+        if d_back < depth:
+            face = FACE_BACK
+            depth = d_back
+        if d_side < depth:
+            face = FACE_SIDE
+            depth = d_side
+        if d_tip < depth:
+            face = FACE_TIP
+    if face == FACE_BACK:
+        return d_back, wp.vec3(-sign, 0.0, 0.0), face
+    if face == FACE_SIDE:
+        return d_side, wp.vec3(0.0, wp.sign(v), 0.0), face
+    if face == FACE_TIP:
+        return d_tip, wp.vec3(0.0, 0.0, -1.0), face
+    return d_inner, n_inner, FACE_INNER
 
 
 @wp.func
@@ -151,9 +191,13 @@ def pair_depths(
     feature: bool,
     hand: wp.vec3,
     slide: float,
+    face_l: int,
+    face_r: int,
 ):
-    """Depths [m] of world point p in (left finger, right finger, floor, palm) as a vec4, with the
-    outward normals of the left and right finger and palm faces it is nearest to.
+    """Depths [m] of world point p in (left finger, right finger, floor, palm) as a vec4, the outward
+    normals of the left and right finger faces it is pushed out through (``finger_solid_depth``, given
+    the faces it was inside of at the previous step, FACE_NONE if none) and of the palm face it is
+    nearest to, and the two finger faces.
 
     Only feature samples (``feature``: a sharp edge or corner) are tested against the fingers; an object's
     faces meet the fingers through the finger-surface samples (``eval_finger_samples``)."""
@@ -161,11 +205,13 @@ def pair_depths(
     dr = float(0.0)
     nl = wp.vec3(0.0)
     nr = wp.vec3(0.0)
+    fl = FACE_NONE
+    fr = FACE_NONE
     if feature:
-        dl, nl = finger_solid_depth(field_table, design, 0, p, hand, slide)
-        dr, nr = finger_solid_depth(field_table, design, 1, p, hand, slide)
+        dl, nl, fl = finger_solid_depth(field_table, design, 0, p, hand, slide, face_l)
+        dr, nr, fr = finger_solid_depth(field_table, design, 1, p, hand, slide, face_r)
     dp, np_ = palm_depth(p, hand)
-    return wp.vec4(dl, dr, -p[2], dp), nl, nr, np_
+    return wp.vec4(dl, dr, -p[2], dp), nl, nr, np_, fl, fr
 
 
 @wp.func
@@ -215,6 +261,28 @@ def chunk_is_near(center: wp.vec3, radius: float, hand: wp.vec3, slide: float, r
 
 
 @wp.func
+def patch_moment(weight: float, r: wp.vec3):
+    """One sample's share of its pair's patch moments: (w r, w |r|^2), r from the centre of mass [m]."""
+    return wp.vec4(weight * r[0], weight * r[1], weight * r[2], weight * wp.dot(r, r))
+
+
+@wp.func
+def patch_lever(s_pair: float, moment: wp.vec4, torsion_length: float, patch_scale: float):
+    """Torsional lever of a touching pair [m]: torsion_length plus patch_scale times the rms radius of
+    its contact patch about the patch's centre (weights a_i d_i, the pair's S_p = s_pair).
+
+    A rigid engine resolves a face-on-face patch into its polygon's corners, each with its own friction
+    and torsion (MuJoCo: up to 4 per pair); the torque that stops a spin about the normal then acts at
+    the corner radius R. The samples here carry friction where they touch, at a mean radius of about
+    0.54 R over a rectangle; the rms radius (0.58 R) makes up the rest (docs/protocol.md, "Contact").
+    The small constant keeps the derivative finite where one sample touches."""
+    inv = 1.0 / (s_pair + 1.0e-12)
+    centre = wp.vec3(moment[0], moment[1], moment[2]) * inv
+    spread = wp.max(moment[3] * inv - wp.dot(centre, centre), 0.0)
+    return torsion_length + patch_scale * (wp.sqrt(spread + 1.0e-10) - 1.0e-5)
+
+
+@wp.func
 def pair_force(
     depth: float,
     normal: wp.vec3,
@@ -229,12 +297,16 @@ def pair_force(
     kt: float,
     ct: float,
     torsion_length: float,
+    hard_depth: float,
+    hard_ratio: float,
     dt: float,
 ):
     """Force [N] and torque about the normal [N m] of one sample, its new stick [m] and twist [rad], and
     the implicit weights (normal, tangential, torsional) [N s/m, N s/m, N m s] of ``contact_solve``.
 
-    depth > 0 along ``normal`` (unit, the direction the object is pushed); v_rel / w_rel: the object's
+    depth > 0 along ``normal`` (unit, the direction the object is pushed); torsion_length: the pair's
+    torsional lever (``patch_lever``) [m]; past hard_depth [m] the normal spring stiffens hard_ratio times
+    (``SimConfig.hardening_depth``); v_rel / w_rel: the object's
     point velocity / spin minus the surface's [m/s], [rad/s]; weight: the sample's share w_i of its pair.
     The spring forces are taken at the end of the step (depth - v_n dt, stick + v_t dt), so that with
     the implicit weights (the force's derivative in the relative velocity: w (k dt + c)) a linearly
@@ -242,11 +314,16 @@ def pair_force(
     slipping).
     """
     v_n = wp.dot(v_rel, normal)
-    kn = weight * (k * dt + c)
-    f_n = weight * k * depth - kn * v_n
+    k_local = k
+    spring = k * depth
+    if depth > hard_depth:
+        k_local = k * hard_ratio
+        spring = k * hard_depth + k_local * (depth - hard_depth)
+    kn = weight * (k_local * dt + c)
+    f_n = weight * spring - kn * v_n
     # A sample's force k a d^2 / S grows up to twice as fast with its own depth as w k d: the implicit
     # weight takes the larger slope, which only ever adds damping.
-    imp_n = weight * (2.0 * k * dt + c)
+    imp_n = weight * (2.0 * k_local * dt + c)
     if f_n <= 0.0:
         f_n = 0.0
         imp_n = 0.0
@@ -312,6 +389,14 @@ def implicit_rows(
     return a_ll, a_la, a_aa, a_ls, a_as, a_ss
 
 
+@wp.func
+def previous_faces(face_in: wp.array3d[int], stamp_in: wp.array2d[int], world: int, i: int, step: int):
+    """The finger faces (left, right) object sample i was inside of at the previous step, else FACE_NONE."""
+    if stamp_in[world, i] == step - 1:
+        return face_in[world, i, 0], face_in[world, i, 1]
+    return FACE_NONE, FACE_NONE
+
+
 @wp.kernel
 def eval_object_samples(
     # In:
@@ -341,8 +426,12 @@ def eval_object_samples(
     stick_in: wp.array3d[wp.vec3],
     twist_in: wp.array3d[float],
     stamp_in: wp.array2d[int],
+    face_in: wp.array3d[int],
     friction_ratio: float,
     torsion_length: float,
+    patch_scale: float,
+    hard_depth: float,
+    hard_ratio: float,
     dt: float,
     # Scratch:
     contact_index: wp.array2d[int],
@@ -350,6 +439,7 @@ def eval_object_samples(
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
     stamp_out: wp.array2d[int],
+    face_out: wp.array3d[int],
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
     hand_force_out: wp.array[wp.vec3],
@@ -379,7 +469,9 @@ def eval_object_samples(
     finger_slide / finger_slide_vel: each finger's travel toward the centre [m], [m/s], shape [world_count].
     stick_in / stick_out: stick displacement [m] per (world, sample, pair), shape [world_count, capacity, 4];
     twist_in / twist_out: torsional twist [rad] per (world, sample), one per pair; stamp_in / stamp_out:
-        the step at which a sample's stick was last written (older ones count as zero), int.
+        the step at which a sample's stick was last written (older ones count as zero), int;
+        face_in / face_out: the finger face (FACE_*) a sample is inside of, per (world, sample, finger),
+        shape [world_count, capacity, 2], int (read only where the stamp is the previous step's).
     contact_index: scratch list of the samples in contact, shape [world_count, capacity], int.
     wrench_out: contact wrench on the object (force, torque about the centre of mass) [N], [N m];
         ``contact_solve`` turns it into Newton's body_f. finger_force_out: generalised force on the
@@ -403,8 +495,10 @@ def eval_object_samples(
     start = object_point_start[obj]
     step = world_step[world]
 
-    # Loop 1: which samples touch, and each pair's S_p.
+    # Loop 1: which samples touch, and each pair's S_p and patch moments.
+    com = wp.transform_get_translation(X)
     s_pair = wp.vec4(0.0)
+    patch = wp.mat44()
     m = int(0)
     for chunk in range((count + CHUNK - 1) / CHUNK):
         k_chunk = object_chunk_start[obj] + chunk
@@ -413,17 +507,22 @@ def eval_object_samples(
             for i in range(chunk * CHUNK, wp.min(chunk * CHUNK + CHUNK, count)):
                 p = wp.transform_point(X, point_position[start + i])
                 feature = wp.length_sq(point_normal[start + i]) < 0.5
-                d, nl, nr, npalm = pair_depths(field_table, design, p, feature, hand, slide)
+                fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
+                d, nl, nr, npalm, fl, fr = pair_depths(field_table, design, p, feature, hand, slide, fl_prev, fr_prev)
                 dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
                 if dp[0] + dp[1] + dp[2] + dp[3] > 0.0:
-                    s_pair += dp * point_weight[start + i]
+                    a_p = dp * point_weight[start + i]
+                    s_pair += a_p
+                    patch += wp.outer(a_p, patch_moment(1.0, p - com))
                     contact_index[world, m] = i
                     m += 1
     if m == 0:
         return
+    lever = wp.vec4(0.0)
+    for pair in range(PAIR_COUNT):
+        lever[pair] = patch_lever(s_pair[pair], patch[pair], torsion_length, patch_scale)
 
     # Loop 2: the forces of the samples in contact.
-    com = wp.transform_get_translation(X)
     qd = body_qd[world]
     omega = wp.spatial_bottom(qd)
     v_com = wp.spatial_top(qd)
@@ -456,7 +555,8 @@ def eval_object_samples(
         r = p - com
         v_p = v_com + wp.cross(omega, r)
         a = point_weight[j]
-        d, nl, nr, npalm = pair_depths(field_table, design, p, feature, hand, slide)
+        fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, design, p, feature, hand, slide, fl_prev, fr_prev)
         fresh = stamp_in[world, i] == step - 1
         for pair in range(PAIR_COUNT):
             depth = d[pair]
@@ -473,7 +573,7 @@ def eval_object_samples(
                 # The gripper and floor do not spin, so the relative spin is the object's.
                 f, tau, s_f, tw_f, imp = pair_force(
                     depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, mu, k, cd, kt, ct,
-                    torsion_length, dt,
+                    lever[pair], hard_depth, hard_ratio, dt,
                 )
                 s_new = s_f
                 tw_new = tw_f
@@ -491,6 +591,8 @@ def eval_object_samples(
                     slide_force += f[0]
             stick_out[world, i, pair] = s_new
             twist_out[world, i, pair] = tw_new
+        face_out[world, i, 0] = fl
+        face_out[world, i, 1] = fr
         stamp_out[world, i] = step
 
     wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
@@ -537,6 +639,42 @@ def finger_sample_world(q: wp.vec3, finger: int, hand: wp.vec3, slide: float):
         sign = -1.0
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
     return wp.vec3(face_x + sign * q[0], hand[1] + q[1], hand[2] - PAD_DROP + q[2])
+
+
+@wp.func
+def finger_push(X: wp.transform, q: wp.vec3, d: float, grad: wp.vec3, entry_n: wp.vec3, entry_p: wp.vec3,
+                fresh: bool, face_normal: wp.vec3, finger: int):
+    """(depth [m], push direction (world), entry normal, entry point) of a finger sample at world point q
+    inside the object by d [m], with the object's distance gradient ``grad`` there (object frame).
+
+    A sample new inside records where it entered: the object's outward normal and the surface point
+    (object frame). While the object's normal at the sample stays within 45 degrees of the entry normal
+    the sample is pushed out along the object's own normal by d. Past that (past the medial plane of an
+    object's edge, where the distance gradient turns: a fingertip sunk into a box's top next to its
+    edge) a sample that entered face to face (the entry normal within 45 degrees of its own finger face's,
+    ``face_normal``, finger frame) is pushed out of the entry face's plane instead, as a rigid body
+    resting on that face would be, where the nearest surface would push it sideways and let it slide
+    down past the box (MuJoCo stops on the edge). One that entered at an edge (a pad closing on a
+    yawed box's vertical edge) keeps the nearest surface: its entry face was not the one it presses.
+    ``fresh``: the sample was inside at the previous step."""
+    g = wp.normalize(grad)
+    q_obj = wp.transform_point(wp.transform_inverse(X), q)
+    n0 = g
+    p0 = q_obj + g * d
+    if fresh and wp.length_sq(entry_n) > 0.5:
+        n0 = entry_n
+        p0 = entry_p
+    sign = 1.0
+    if finger == 1:
+        sign = -1.0
+    n_face = wp.vec3(sign * face_normal[0], face_normal[1], face_normal[2])
+    face_to_face = -wp.dot(wp.transform_vector(X, n0), n_face) >= FACE_AGREEMENT
+    depth = d
+    n = g
+    if wp.dot(g, n0) < FACE_AGREEMENT and face_to_face:
+        depth = wp.dot(p0 - q_obj, n0)
+        n = n0
+    return depth, -wp.transform_vector(X, n), n0, p0
 
 
 @wp.func
@@ -594,6 +732,7 @@ def eval_finger_samples(
     sdf: wp.array[float],
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
+    finger_normal: wp.array3d[wp.vec3],
     finger_chunk_center: wp.array3d[wp.vec3],
     finger_chunk_radius: wp.array3d[float],
     finger_group_center: wp.array3d[wp.vec3],
@@ -605,8 +744,13 @@ def eval_finger_samples(
     stick_in: wp.array3d[wp.vec3],
     twist_in: wp.array3d[float],
     stamp_in: wp.array3d[int],
+    entry_n_in: wp.array3d[wp.vec3],
+    entry_p_in: wp.array3d[wp.vec3],
     friction_ratio: float,
     torsion_length: float,
+    patch_scale: float,
+    hard_depth: float,
+    hard_ratio: float,
     dt: float,
     # Scratch:
     contact_index: wp.array3d[int],
@@ -616,6 +760,8 @@ def eval_finger_samples(
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
     stamp_out: wp.array3d[int],
+    entry_n_out: wp.array3d[wp.vec3],
+    entry_p_out: wp.array3d[wp.vec3],
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
     hand_force_out: wp.array[wp.vec3],
@@ -667,6 +813,7 @@ def eval_finger_samples(
     # when its bounding sphere is clear of the object's bounding sphere, or of the object itself by the
     # distance grid at its centre (a sample lies within the radius of the centre, and |grad phi| <= 1).
     s_pair = float(0.0)
+    patch = wp.vec4(0.0)
     m = int(0)
     r_obj = object_radius[obj]
     for group in range(count / (TILE * GROUP)):
@@ -692,7 +839,14 @@ def eval_finger_samples(
                                         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
                                         d, grad = finger_sample_depth(X_inv, q, sdf, start, origin, spacing, dims)
                                         if d > 0.0:
-                                            s_pair += d * a_i
+                                            depth, n, n0, p0 = finger_push(
+                                                X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
+                                                stamp_in[world, finger, i] == step - 1, finger_normal[design, finger, i], finger)
+                                            # A sample inside but above its entry plane stays listed (it
+                                            # keeps its entry) with no force.
+                                            if depth > 0.0:
+                                                s_pair += depth * a_i
+                                                patch += patch_moment(depth * a_i, q - com)
                                             contact_index[world, finger, m] = i
                                             contact_depth[world, finger, m] = d
                                             contact_grad[world, finger, m] = grad
@@ -701,6 +855,7 @@ def eval_finger_samples(
         return
 
     # Loop 2: the forces.
+    lever = patch_lever(s_pair, patch, torsion_length, patch_scale)
     qd = body_qd[world]
     omega = wp.spatial_bottom(qd)
     v_com = wp.spatial_top(qd)
@@ -728,23 +883,26 @@ def eval_finger_samples(
     for c in range(m):
         i = contact_index[world, finger, c]
         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-        depth = contact_depth[world, finger, c]
+        d = contact_depth[world, finger, c]
         grad = contact_grad[world, finger, c]
+        fresh = stamp_in[world, finger, i] == step - 1
+        depth, n, n0, p0 = finger_push(X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i], fresh,
+                                       finger_normal[design, finger, i], finger)
         s_new = wp.vec3(0.0)
         tw_new = float(0.0)
+        deepest = wp.max(deepest, d)  # the interpenetration, whichever way the sample is pushed
         if depth > 0.0:
-            # The object is pushed against its outward normal at the finger point.
-            n = -wp.normalize(wp.transform_vector(X, grad))
             r = q - com
             v_rel = v_com + wp.cross(omega, r) - v_finger
             weight = finger_weight[design, finger, i] * depth / (s_pair + 1.0e-12)
             stick_prev = wp.vec3(0.0)
             twist_prev = float(0.0)
-            if stamp_in[world, finger, i] == step - 1:
+            if fresh:
                 stick_prev = stick_in[world, finger, i]
                 twist_prev = twist_in[world, finger, i]
             f, tau, s_f, tw_f, imp = pair_force(
-                depth, n, v_rel, omega, stick_prev, twist_prev, weight, mu, k, cd, kt, ct, torsion_length, dt,
+                depth, n, v_rel, omega, stick_prev, twist_prev, weight, mu, k, cd, kt, ct, lever, hard_depth,
+                hard_ratio, dt,
             )
             s_new = s_f
             tw_new = tw_f
@@ -753,10 +911,11 @@ def eval_finger_samples(
             a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
                 imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
             hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
-            deepest = wp.max(deepest, depth)
         stick_out[world, finger, i] = s_new
         twist_out[world, finger, i] = tw_new
         stamp_out[world, finger, i] = step
+        entry_n_out[world, finger, i] = n0
+        entry_p_out[world, finger, i] = p0
 
     wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
     wp.atomic_add(finger_force_out, world, -slide_sign * force[0])
@@ -829,20 +988,31 @@ def tape_object_depth(
     field_table: wp.array4d[wp.vec3],
     hand_pos: wp.array[wp.vec3],
     finger_slide: wp.array[float],
+    world_step: wp.array[int],
+    stamp_in: wp.array2d[int],
+    face_in: wp.array3d[int],
     # Out:
     pair_sum_out: wp.array[wp.vec4],
+    pair_patch_out: wp.array2d[wp.vec4],
 ):
-    """pair_sum_out[world] += a_i d_i per pair of object sample i; dim (world_count, capacity)."""
+    """pair_sum_out[world] += a_i d_i per pair of object sample i, pair_patch_out[world, pair] += its
+    patch moments (``patch_moment``); dim (world_count, capacity)."""
     world, i = wp.tid()
     obj = world_object[world]
     if i < object_point_count[obj]:
         j = object_point_start[obj] + i
         p = wp.transform_point(body_q[world], point_position[j])
         feature = wp.length_sq(point_normal[j]) < 0.5
-        d, nl, nr, npalm = pair_depths(field_table, world_design[world], p, feature, hand_pos[world],
-                                       finger_slide[world])
+        fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, world_step[world])
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, world_design[world], p, feature, hand_pos[world],
+                                               finger_slide[world], fl_prev, fr_prev)
         dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
-        wp.atomic_add(pair_sum_out, world, dp * point_weight[j])
+        a_p = dp * point_weight[j]
+        wp.atomic_add(pair_sum_out, world, a_p)
+        r = p - wp.transform_get_translation(body_q[world])
+        for pair in range(PAIR_COUNT):
+            if dp[pair] > 0.0:
+                wp.atomic_add(pair_patch_out, world, pair, patch_moment(a_p[pair], r))
 
 
 @wp.kernel
@@ -867,16 +1037,22 @@ def tape_object_forces(
     finger_slide: wp.array[float],
     finger_slide_vel: wp.array[float],
     pair_sum: wp.array[wp.vec4],
+    pair_patch: wp.array2d[wp.vec4],
     stick_in: wp.array3d[wp.vec3],
     twist_in: wp.array3d[float],
     stamp_in: wp.array2d[int],
+    face_in: wp.array3d[int],
     friction_ratio: float,
     torsion_length: float,
+    patch_scale: float,
+    hard_depth: float,
+    hard_ratio: float,
     dt: float,
     # Out:
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
     stamp_out: wp.array2d[int],
+    face_out: wp.array3d[int],
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
     hand_force_out: wp.array[wp.vec3],
@@ -898,7 +1074,9 @@ def tape_object_forces(
         slide = finger_slide[world]
         p = wp.transform_point(X, point_position[j])
         feature = wp.length_sq(point_normal[j]) < 0.5
-        d, nl, nr, npalm = pair_depths(field_table, world_design[world], p, feature, hand, slide)
+        fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, world_design[world], p, feature, hand, slide,
+                                               fl_prev, fr_prev)
         depth = d[pair]
         s_new = wp.vec3(0.0)
         tw_new = float(0.0)
@@ -921,7 +1099,9 @@ def tape_object_forces(
             cd = world_damping[world]
             f, tau, s_f, tw_f, imp = pair_force(
                 depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, world_mu[world], k, cd,
-                k * friction_ratio, cd * friction_ratio, torsion_length, dt,
+                k * friction_ratio, cd * friction_ratio,
+                patch_lever(pair_sum[world][pair], pair_patch[world, pair], torsion_length, patch_scale),
+                hard_depth, hard_ratio, dt,
             )
             s_new = s_f
             tw_new = tw_f
@@ -932,6 +1112,10 @@ def tape_object_forces(
                            penetration_out, hold_penetration_out)
         stick_out[world, i, pair] = s_new
         twist_out[world, i, pair] = tw_new
+        if pair == PAIR_LEFT:
+            face_out[world, i, 0] = fl
+        elif pair == PAIR_RIGHT:
+            face_out[world, i, 1] = fr
         stamp_out[world, i] = step
 
 
@@ -948,12 +1132,19 @@ def tape_finger_depth(
     sdf: wp.array[float],
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
+    finger_normal: wp.array3d[wp.vec3],
     hand_pos: wp.array[wp.vec3],
     finger_slide: wp.array[float],
+    world_step: wp.array[int],
+    stamp_in: wp.array3d[int],
+    entry_n_in: wp.array3d[wp.vec3],
+    entry_p_in: wp.array3d[wp.vec3],
     # Out:
     finger_sum_out: wp.array2d[float],
+    finger_patch_out: wp.array2d[wp.vec4],
 ):
-    """finger_sum_out[world, finger] += a_i d_i of finger sample i; dim (world_count, 2, S)."""
+    """finger_sum_out[world, finger] += a_i d_i of finger sample i, finger_patch_out[world, finger] += its
+    patch moments (``patch_moment``); dim (world_count, 2, S)."""
     world, finger, i = wp.tid()
     obj = world_object[world]
     design = world_design[world]
@@ -962,7 +1153,13 @@ def tape_finger_depth(
     depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
                                       object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
     if depth > 0.0:
-        wp.atomic_add(finger_sum_out, world, finger, depth * finger_weight[design, finger, i])
+        depth, n, n0, p0 = finger_push(X, q, depth, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
+                                       stamp_in[world, finger, i] == world_step[world] - 1,
+                                       finger_normal[design, finger, i], finger)
+    if depth > 0.0:
+        a_d = depth * finger_weight[design, finger, i]
+        wp.atomic_add(finger_sum_out, world, finger, a_d)
+        wp.atomic_add(finger_patch_out, world, finger, patch_moment(a_d, q - wp.transform_get_translation(X)))
 
 
 @wp.kernel
@@ -983,21 +1180,30 @@ def tape_finger_forces(
     sdf: wp.array[float],
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
+    finger_normal: wp.array3d[wp.vec3],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
     finger_slide_vel: wp.array[float],
     finger_sum: wp.array2d[float],
+    finger_patch: wp.array2d[wp.vec4],
     stick_in: wp.array3d[wp.vec3],
     twist_in: wp.array3d[float],
     stamp_in: wp.array3d[int],
+    entry_n_in: wp.array3d[wp.vec3],
+    entry_p_in: wp.array3d[wp.vec3],
     friction_ratio: float,
     torsion_length: float,
+    patch_scale: float,
+    hard_depth: float,
+    hard_ratio: float,
     dt: float,
     # Out:
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
     stamp_out: wp.array3d[int],
+    entry_n_out: wp.array3d[wp.vec3],
+    entry_p_out: wp.array3d[wp.vec3],
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
     hand_force_out: wp.array[wp.vec3],
@@ -1021,14 +1227,25 @@ def tape_finger_forces(
                                       object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
     s_new = wp.vec3(0.0)
     tw_new = float(0.0)
-    if depth > 0.0:
+    n0 = wp.vec3(0.0)
+    p0 = wp.vec3(0.0)
+    d = depth
+    n = wp.vec3(0.0)
+    if d > 0.0:
+        depth, n, n0, p0 = finger_push(X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
+                                       stamp_in[world, finger, i] == step - 1, finger_normal[design, finger, i], finger)
+        # The interpenetration, whichever way the sample is pushed.
+        wp.atomic_max(penetration_out, world, d)
+        t_now = float(step) * dt
+        if t_now >= HOLD_START and t_now <= HOLD_END:
+            wp.atomic_max(hold_penetration_out, world, d)
+    if d > 0.0 and depth > 0.0:
         slide_sign = 1.0
         if finger == 1:
             slide_sign = -1.0
         com = wp.transform_get_translation(X)
         qd = body_qd[world]
         omega = wp.spatial_bottom(qd)
-        n = -wp.normalize(wp.transform_vector(X, grad))
         r = q - com
         v_finger = hand_vel[world] + wp.vec3(slide_sign * finger_slide_vel[world], 0.0, 0.0)
         v_rel = wp.spatial_top(qd) + wp.cross(omega, r) - v_finger
@@ -1042,17 +1259,21 @@ def tape_finger_forces(
         cd = world_damping[world]
         f, tau, s_f, tw_f, imp = pair_force(
             depth, n, v_rel, omega, stick_prev, twist_prev, weight, world_mu[world], k, cd, k * friction_ratio,
-            cd * friction_ratio, torsion_length, dt,
+            cd * friction_ratio,
+            patch_lever(finger_sum[world, finger], finger_patch[world, finger], torsion_length, patch_scale),
+            hard_depth, hard_ratio, dt,
         )
         s_new = s_f
         tw_new = tw_f
         t = float(step) * dt
-        commit_contact(world, f, tau, imp, n, r, slide_sign, True, depth, dt, t >= HOLD_START and t <= HOLD_END,
+        commit_contact(world, f, tau, imp, n, r, slide_sign, True, d, dt, t >= HOLD_START and t <= HOLD_END,
                        wrench_out, finger_force_out, hand_force_out, implicit_mat_out, implicit_vec_out,
                        implicit_slide_out, hand_implicit_out, penetration_out, hold_penetration_out)
     stick_out[world, finger, i] = s_new
     twist_out[world, finger, i] = tw_new
     stamp_out[world, finger, i] = step
+    entry_n_out[world, finger, i] = n0
+    entry_p_out[world, finger, i] = p0
 
 
 @wp.kernel

@@ -127,6 +127,16 @@ class SimConfig:
     penetration p95 0.85 mm over 53,928 trials, 0.96 on chairs). Chosen with dt on training objects
     (k = 2e4 to 5e4 at 2 ms agree with MuJoCo as well as 1e5 at 1 ms; 2e4 sinks past 1 mm, 4e4 keeps the
     most margin under it)."""
+    hardening_depth: float = 2.5e-3
+    """Depth [m] past which a sample's normal spring stiffens ``hardening_ratio`` times. A grasp presses
+    under it (15 N: 0.4 mm), but a fingertip or the palm that lands on an object takes the hand's 500 N
+    drive force: at 4e4 N/m alone that is 12.5 mm deep, enough for a designed fingertip that lands on a
+    box's edge to sink off it where MuJoCo stops on it. Chosen on training objects' agreement with
+    MuJoCo (1.0, 1.5, 2.5 mm tried: 1 mm also stiffens the shake of flat grasps on adversarial objects;
+    docs/benchmarks.md, "Contact v3.1")."""
+    hardening_ratio: float = 25.0
+    """Stiffness past ``hardening_depth`` over ``contact_stiffness`` [1]: 25 holds 500 N within 3 mm.
+    The implicit step takes the stiff part at any mass; it only adds damping to the landing."""
     contact_damping_ratio: float = 0.3
     """Normal damping c = 2 * ratio * sqrt(k * mass) [1]."""
     friction_ratio: float = 0.2
@@ -135,6 +145,13 @@ class SimConfig:
     finite once the gyroscopic torque is implicit (``kernels.contact_solve``). At 0.1 the softer springs
     dropped 1.5 N grasps (0.36); at 0.3 19 of 160 adversarial trials threw the object out of a slipping
     grasp (3 at 0.2); at 1.0 the 30 N bench no longer held (0.89). docs/benchmarks.md has the runs."""
+    patch_torsion: float = 1.0
+    """How much of a touching pair's patch radius (rms, about the patch's centre) is added to its
+    torsional lever, mu x (torsion_length + patch_torsion x radius) x f_n [1] (``finger_contact.
+    patch_lever``). A rigid engine resolves a patch into its corners and resists a spin about the normal
+    at the corner radius; the samples alone carry friction at their mean radius, about half of it, and
+    under-resisted the swing of a box about the closing axis (flat fingers' shake labels agreed with
+    MuJoCo on 0.64 of the held-out box trials; docs/benchmarks.md, "Patch torsion"). 0 turns it off."""
     hand_kp: float = 20000.0
     """Hand position-drive stiffness per axis [N/m] (then clamped to TrialConfig.hand_force_limit)."""
     hand_kv: float = 219.0
@@ -156,6 +173,9 @@ class SimConfig:
             _check_range(name, getattr(self, name), 0.0, 1e9)
         _check_range("contact_damping_ratio", self.contact_damping_ratio, 0.0, 1.0)
         _check_range("friction_ratio", self.friction_ratio, 0.0, 10.0)
+        _check_range("patch_torsion", self.patch_torsion, 0.0, 4.0)
+        _check_range("hardening_depth", self.hardening_depth, 0.0, 1.0)
+        _check_range("hardening_ratio", self.hardening_ratio, 1.0, 1000.0)
         _check_range("finger_inertia_scale", self.finger_inertia_scale, 0.1, 100.0)
         if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
             raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")

@@ -107,6 +107,59 @@ def test_fingertip_lowered_onto_a_box_top_stops_on_it():
     assert res.max_penetration[0, 0] < 0.01
 
 
+def test_fingertip_landing_on_a_box_edge_stops_on_it():
+    """A box's edge 1 cm under the left fingertip's inner edge: the tip lands on the edge and stays on it,
+    as in MuJoCo (which stops on it from 6 mm; 1.3 mm and 4 mm slide off in either engine or both).
+
+    Past the edge's medial plane the nearest face of the finger is its inner face and the box's distance
+    gradient turns sideways: a contact that took the nearest face each step let the hand's 500 N press
+    the tip 15 mm in and slide it down past the box, which the fingers then grasped. Kept entry faces
+    and the hardening spring hold it within 8 mm (measured 6.5: 3 mm into the box, 3.5 mm of the box into the
+    floor under 500 N; MuJoCo's stiffer contact sinks under 1 mm; the target puts the tips 5 cm lower).
+    """
+    from wgripper.gripper.design import FINGER_HEIGHT
+
+    overlap, top = 0.010, 0.10
+    x_lo, x_hi = -OPEN_GAP / 2 - overlap, 0.02  # the right finger (inner face at +5 cm) is clear of it
+    obj = _box((x_hi - x_lo, 0.03, top), "tall")
+    preset = get_preset("design")
+    scenario = make_scenario([obj], 1, preset.trial, 0.0, 0)
+    scenario.position[0, 0] = ((x_lo + x_hi) / 2, 0.0, top / 2)
+    scenario.quat[0, 0] = (0.0, 0.0, 0.0, 1.0)
+    tip_below = FINGER_DROP + FINGER_HEIGHT / 2  # palm height minus fingertip height [m]
+    assert scenario.grasp_z[0, 0] - tip_below < top - 0.01  # the target puts the tips 5 cm down its side
+    res = run_trials(DesignSpace().neutral, [obj], 1, preset=preset, scenario=scenario, record_every=10)
+    palm_z = res.info["trajectory"]["hand"][:, 0, 0, 0, 2]
+    assert palm_z.min() - tip_below > top - 8e-3  # stopped on the edge
+    assert not res.grasp[0, 0]
+    assert res.max_penetration[0, 0] < 5e-3
+
+
+def test_patch_lever_adds_the_rms_radius_of_the_patch():
+    """torsion_length + scale x the rms radius about the patch centre: a uniform square of half-side a
+    has rms radius a sqrt(2/3), wherever the square lies relative to the centre of mass."""
+    import warp as wp
+
+    from wgripper.kernels import finger_contact as fc
+
+    @wp.kernel
+    def lever(r: wp.array[wp.vec3], w: wp.array[float], out: wp.array[float]):
+        s = float(0.0)
+        moment = wp.vec4(0.0)
+        for i in range(r.shape[0]):
+            s += w[i]
+            moment += fc.patch_moment(w[i], r[i])
+        out[0] = fc.patch_lever(s, moment, 0.005, 1.0)
+
+    a = 0.02
+    u, v = np.meshgrid(np.linspace(-a, a, 201), np.linspace(-a, a, 201), indexing="ij")
+    pts = np.stack([np.full(u.size, 0.03), u.ravel() + 0.01, v.ravel() - 0.02], -1).astype(np.float32)
+    out = wp.zeros(1, dtype=float, device="cpu")
+    wp.launch(lever, dim=1, inputs=[wp.array(pts, dtype=wp.vec3, device="cpu"),
+                                    wp.full(len(pts), 0.5, dtype=float, device="cpu"), out], device="cpu")
+    assert out.numpy()[0] == pytest.approx(0.005 + a * np.sqrt(2.0 / 3.0), rel=2e-2)
+
+
 def test_fingers_stop_where_their_inner_faces_meet():
     control = np.zeros((2, 2, 5, 5))
     control[1, :, 2, 2] = H_MAX  # both fingers bulge at the centre

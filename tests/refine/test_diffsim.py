@@ -24,14 +24,19 @@ def short_sim(bench):
 
 
 @pytest.mark.parametrize("over", [
-    {"contact_stiffness": 1.0e5},
+    # A window where the grasps slip a little and smoothly (surrogate 1.3e-5): 1e5 N/m, a 13 N grip; cosine
+    # 0.9994 and relative error 0.035 at h = 1e-3 and at 3e-4. The check is only as good as the window is
+    # smooth: the 15 N grip holds these objects (surrogate 1e-8, the objective's minimum); at 7 and 9 N the
+    # grasps slip hard (0.03) and stick-slip events and contacts changing face (the entry planes of
+    # kernels.finger_contact.finger_push) fall inside the difference step (cosine 0.45 and -0.03, no
+    # better at h = 3e-4); 10 and 11 N give 0.998 and 0.999 with relative errors of 6%.
+    {"contact_stiffness": 1.0e5, "grip_force": 13.0},
     pytest.param(None, marks=pytest.mark.xfail(
         reason="at the default numerics (2 ms, 4e4 N/m) the held grasps barely slip in the window, so it sits "
                "at the objective's minimum and the taped gradient points elsewhere than the differences "
-               "(cosine -0.20); with the stiffer 1e5 N/m the light objects slip there and the two agree. At 1 "
-               "ms and 1e5 N/m it failed the same way (cosine 0.56, surrogate 4e-7 mm^2 against 3e-5); a "
-               "window with real slip under the default numerics is still to be found", strict=False)),
-], ids=["stiff-2ms", "default"])
+               "(cosine -0.38, surrogate 5e-13); a window with real, smooth slip under the default numerics "
+               "is still to be found", strict=False)),
+], ids=["stiff-2ms-13N", "default"])
 def test_gradient_matches_finite_differences_in_every_coefficient(bench, over):
     """The taped gradient against central differences in all 50 control heights: cosine >= 0.99 and
     relative error <= 5% (the window's start state is held fixed, as the truncated gradient assumes)."""

@@ -103,9 +103,19 @@ class StepBuffers:
     """Step at which each object sample's stick was last written, shape [world_count, capacity], int."""
     finger_stamp: wp.array
     """The same per finger-surface sample, shape [world_count, 2, S], int."""
+    face: wp.array
+    """The finger face each object sample is inside of, per (world, sample, finger) (``finger_contact.
+    FACE_*``, -1 none), shape [world_count, capacity, 2], int: a contact keeps the face it came in through."""
+
+    finger_entry_n: wp.array
+    """The object's outward normal (object frame) where each finger-surface sample entered it, kept while
+    it stays inside (``finger_contact.finger_push``), shape [world_count, 2, S], vec3."""
+    finger_entry_p: wp.array
+    """The surface point (object frame) [m] where it entered, the same shape."""
 
     FIELDS = ("step", "slide", "slide_vel", "hand", "hand_vel", "stick", "twist", "finger_stick", "finger_twist",
-              "stamp", "finger_stamp")
+              "stamp", "finger_stamp", "face", "finger_entry_n",
+              "finger_entry_p")
 
     @staticmethod
     def zeros(world_count: int, capacity: int, finger_samples: int, device, requires_grad: bool = False
@@ -122,6 +132,9 @@ class StepBuffers:
             finger_stick=z((n, 2, finger_samples), wp.vec3), finger_twist=z((n, 2, finger_samples)),
             stamp=wp.full((n, capacity), -2, dtype=int, device=device),
             finger_stamp=wp.full((n, 2, finger_samples), -2, dtype=int, device=device),
+            face=wp.full((n, capacity, 2), -1, dtype=int, device=device),
+            finger_entry_n=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
+            finger_entry_p=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
         )
 
     def assign(self, other: StepBuffers) -> None:
@@ -154,6 +167,11 @@ class ContactSums:
     """Taped path: S_p of the object samples' pairs (left, right, floor, palm) [m], shape [world_count], vec4."""
     finger_sum: wp.array
     """Taped path: S_p of each finger's surface samples [m], shape [world_count, 2]."""
+    pair_patch: wp.array
+    """Taped path: patch moments of the object samples' pairs (``finger_contact.patch_moment``), shape
+    [world_count, 4], vec4."""
+    finger_patch: wp.array
+    """Taped path: patch moments of each finger's surface samples, shape [world_count, 2], vec4."""
 
     @staticmethod
     def zeros(world_count: int, device, requires_grad: bool = False) -> ContactSums:
@@ -163,7 +181,7 @@ class ContactSums:
         n = world_count
         return ContactSums(
             z(wp.spatial_vector), z(float), z(wp.vec3), z(wp.mat33, (n, 3)), z(wp.vec3, (n, 2)),
-            z(float), z(wp.vec3), z(float), z(wp.vec4), z(float, (n, 2)),
+            z(float), z(wp.vec3), z(float), z(wp.vec4), z(float, (n, 2)), z(wp.vec4, (n, 4)), z(wp.vec4, (n, 2)),
         )
 
 
@@ -283,6 +301,8 @@ class TrialSimulator:
             for name in StepBuffers.FIELDS:
                 if name in ("stamp", "finger_stamp"):
                     getattr(b, name).fill_(-2)
+                elif name == "face":
+                    getattr(b, name).fill_(-1)
                 elif name != "hand":
                     getattr(b, name).zero_()
         self.contact_index = wp.zeros((self.world_count, cap), dtype=int, device=dev)
@@ -359,7 +379,7 @@ class TrialSimulator:
         contact_out = [sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
                        sums.implicit_slide, sums.hand_implicit, self.penetration, self.hold_penetration]
         sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
-                  self.sdf, self.finger_sample, self.finger_weight]
+                  self.sdf, self.finger_sample, self.finger_weight, self.finger_normal]
         if differentiable:
             self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out)
         else:
@@ -372,9 +392,10 @@ class TrialSimulator:
                         self.chunk_center, self.chunk_radius, self.chunk_feature, self.point_position,
                         self.point_weight,
                         self.point_normal, table, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
-                        buf_in.stick, buf_in.twist, buf_in.stamp, sim.friction_ratio, trial.torsion_length, sim.dt,
+                        buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, sim.friction_ratio,
+                        trial.torsion_length, sim.patch_torsion, sim.hardening_depth, sim.hardening_ratio, sim.dt,
                         self.contact_index],
-                outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out],
+                outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out],
                 device=dev,
             )
             wp.launch(
@@ -384,9 +405,11 @@ class TrialSimulator:
                         self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
                         self.finger_group_radius, buf_in.hand, buf_in.hand_vel,
                         buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
-                        buf_in.finger_stamp, sim.friction_ratio, trial.torsion_length, sim.dt,
+                        buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, sim.friction_ratio, trial.torsion_length, sim.patch_torsion,
+                        sim.hardening_depth, sim.hardening_ratio, sim.dt,
                         self.finger_contact_index, self.finger_contact_depth, self.finger_contact_grad],
-                outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
+                outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n, buf_out.finger_entry_p,
+                         *contact_out],
                 device=dev,
             )
         wp.launch(
@@ -419,24 +442,27 @@ class TrialSimulator:
         obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
                   self.point_normal, table]
         wp.launch(fc.tape_object_depth, dim=(W, cap),
-                  inputs=[state_in.body_q, self.world_object, self.world_design, *obj_in, buf_in.hand, buf_in.slide],
-                  outputs=[sums.pair_sum], device=dev)
+                  inputs=[state_in.body_q, self.world_object, self.world_design, *obj_in, buf_in.hand, buf_in.slide,
+                          buf_in.step, buf_in.stamp, buf_in.face],
+                  outputs=[sums.pair_sum, sums.pair_patch], device=dev)
         wp.launch(fc.tape_finger_depth, dim=(W, 2, S),
                   inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in, buf_in.hand,
-                          buf_in.slide],
-                  outputs=[sums.finger_sum], device=dev)
+                          buf_in.slide, buf_in.step, buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p],
+                  outputs=[sums.finger_sum, sums.finger_patch], device=dev)
         common = [state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
                   self.world_stiffness, self.world_damping, buf_in.step]
         moving = [buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel]
-        friction = [sim.friction_ratio, trial.torsion_length, sim.dt]
+        friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
+                    sim.hardening_ratio, sim.dt]
         wp.launch(fc.tape_object_forces, dim=(W, cap, fc.PAIRS),
-                  inputs=[*common, *obj_in, *moving, sums.pair_sum, buf_in.stick, buf_in.twist, buf_in.stamp,
-                          *friction],
-                  outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, *contact_out], device=dev)
+                  inputs=[*common, *obj_in, *moving, sums.pair_sum, sums.pair_patch, buf_in.stick, buf_in.twist, buf_in.stamp,
+                          buf_in.face, *friction],
+                  outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out], device=dev)
         wp.launch(fc.tape_finger_forces, dim=(W, 2, S),
-                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, buf_in.finger_stick, buf_in.finger_twist,
-                          buf_in.finger_stamp, *friction],
-                  outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, *contact_out],
+                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick, buf_in.finger_twist,
+                          buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, *friction],
+                  outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n, buf_out.finger_entry_p,
+                           *contact_out],
                   device=dev)
 
     def _step(self, a: int) -> None:
