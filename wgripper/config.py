@@ -124,7 +124,7 @@ class SimConfig:
     A pair's stiffness does not grow with the number of samples touching (``kernels.finger_contact``),
     and the implicit contact step (``kernels.contact_solve``) keeps it stable at any object mass: at
     4e4 N/m, 15 N presses 0.4 mm deep (the protocol's rigid limit is 1 mm while holding; measured hold
-    penetration p95 0.85 mm over 53,928 trials, 0.96 on chairs). Chosen with dt on training objects
+    penetration p95 0.83 mm over 53,928 trials, 0.99 on chairs, contact v3.1). Chosen with dt on training objects
     (k = 2e4 to 5e4 at 2 ms agree with MuJoCo as well as 1e5 at 1 ms; 2e4 sinks past 1 mm, 4e4 keeps the
     most margin under it)."""
     hardening_depth: float = 2.5e-3
@@ -151,7 +151,7 @@ class SimConfig:
     patch_lever``). A rigid engine resolves a patch into its corners and resists a spin about the normal
     at the corner radius; the samples alone carry friction at their mean radius, about half of it, and
     under-resisted the swing of a box about the closing axis (flat fingers' shake labels agreed with
-    MuJoCo on 0.64 of the held-out box trials; docs/benchmarks.md, "Patch torsion"). 0 turns it off."""
+    MuJoCo on 0.64 of the held-out box trials; docs/benchmarks.md, "Contact v3.1"). 0 turns it off."""
     hand_kp: float = 20000.0
     """Hand position-drive stiffness per axis [N/m] (then clamped to TrialConfig.hand_force_limit)."""
     hand_kv: float = 219.0
