@@ -755,7 +755,7 @@ def eval_finger_samples(
     # Scratch:
     contact_index: wp.array3d[int],
     contact_depth: wp.array3d[float],
-    contact_grad: wp.array3d[wp.vec3],
+    contact_normal: wp.array3d[wp.vec3],
     # Out:
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
@@ -784,9 +784,11 @@ def eval_finger_samples(
         finger_weight [cm^2] the same shape; finger_chunk_center / radius: bounding sphere [m] of each
         tile (``FINGER_TILE`` samples) in the finger frame, shape [design_count, 2, tiles];
         finger_group_center / radius: the same for each group of ``FINGER_GROUP`` tiles.
-    stick, twist, stamp: per (world, finger, sample), shape [world_count, 2, S]; contact_index,
-        contact_depth and contact_grad (scratch, the same shape): loop 1's list of samples inside the
-        object with their depth [m] and object-frame distance gradient.
+    finger_normal: each sample's outward face normal in the finger frame, the same shape.
+    stick, twist, stamp: per (world, finger, sample), shape [world_count, 2, S]; entry_n / entry_p: where
+        a sample inside the object entered it (``finger_push``), the same shape; contact_index,
+        contact_depth and contact_normal (scratch, the same shape): loop 1's list of samples inside the
+        object with the depth [m] and (world) direction ``finger_push`` pushes them along.
     Other arrays as in ``eval_object_samples``.
     """
     world, finger = wp.tid()
@@ -814,6 +816,7 @@ def eval_finger_samples(
     # distance grid at its centre (a sample lies within the radius of the centre, and |grad phi| <= 1).
     s_pair = float(0.0)
     patch = wp.vec4(0.0)
+    deepest = float(0.0)
     m = int(0)
     r_obj = object_radius[obj]
     for group in range(count / (TILE * GROUP)):
@@ -840,16 +843,20 @@ def eval_finger_samples(
                                         d, grad = finger_sample_depth(X_inv, q, sdf, start, origin, spacing, dims)
                                         if d > 0.0:
                                             depth, n, n0, p0 = finger_push(
-                                                X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
-                                                stamp_in[world, finger, i] == step - 1, finger_normal[design, finger, i], finger)
+                                                X, q, d, grad, entry_n_in[world, finger, i],
+                                                entry_p_in[world, finger, i], stamp_in[world, finger, i] == step - 1,
+                                                finger_normal[design, finger, i], finger)
+                                            entry_n_out[world, finger, i] = n0
+                                            entry_p_out[world, finger, i] = p0
+                                            deepest = wp.max(deepest, d)  # the interpenetration, however pushed
                                             # A sample inside but above its entry plane stays listed (it
                                             # keeps its entry) with no force.
                                             if depth > 0.0:
                                                 s_pair += depth * a_i
                                                 patch += patch_moment(depth * a_i, q - com)
                                             contact_index[world, finger, m] = i
-                                            contact_depth[world, finger, m] = d
-                                            contact_grad[world, finger, m] = grad
+                                            contact_depth[world, finger, m] = depth
+                                            contact_normal[world, finger, m] = n
                                             m += 1
     if m == 0:
         return
@@ -872,7 +879,6 @@ def eval_finger_samples(
     in_hold = t >= HOLD_START and t <= HOLD_END
     force = wp.vec3(0.0)
     torque = wp.vec3(0.0)
-    deepest = float(0.0)
     a_ll = wp.mat33()
     a_la = wp.mat33()
     a_aa = wp.mat33()
@@ -883,21 +889,17 @@ def eval_finger_samples(
     for c in range(m):
         i = contact_index[world, finger, c]
         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-        d = contact_depth[world, finger, c]
-        grad = contact_grad[world, finger, c]
-        fresh = stamp_in[world, finger, i] == step - 1
-        depth, n, n0, p0 = finger_push(X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i], fresh,
-                                       finger_normal[design, finger, i], finger)
+        depth = contact_depth[world, finger, c]
+        n = contact_normal[world, finger, c]
         s_new = wp.vec3(0.0)
         tw_new = float(0.0)
-        deepest = wp.max(deepest, d)  # the interpenetration, whichever way the sample is pushed
         if depth > 0.0:
             r = q - com
             v_rel = v_com + wp.cross(omega, r) - v_finger
             weight = finger_weight[design, finger, i] * depth / (s_pair + 1.0e-12)
             stick_prev = wp.vec3(0.0)
             twist_prev = float(0.0)
-            if fresh:
+            if stamp_in[world, finger, i] == step - 1:
                 stick_prev = stick_in[world, finger, i]
                 twist_prev = twist_in[world, finger, i]
             f, tau, s_f, tw_f, imp = pair_force(
@@ -914,8 +916,6 @@ def eval_finger_samples(
         stick_out[world, finger, i] = s_new
         twist_out[world, finger, i] = tw_new
         stamp_out[world, finger, i] = step
-        entry_n_out[world, finger, i] = n0
-        entry_p_out[world, finger, i] = p0
 
     wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
     wp.atomic_add(finger_force_out, world, -slide_sign * force[0])

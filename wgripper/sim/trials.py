@@ -309,7 +309,7 @@ class TrialSimulator:
         shape = (self.world_count, 2, self.finger_sample_count)
         self.finger_contact_index = wp.zeros(shape, dtype=int, device=dev)
         self.finger_contact_depth = wp.zeros(shape, dtype=float, device=dev)
-        self.finger_contact_grad = wp.zeros(shape, dtype=wp.vec3, device=dev)
+        self.finger_contact_normal = wp.zeros(shape, dtype=wp.vec3, device=dev)
 
         per_trial = lambda a: a[o_idx, t_idx]  # noqa: E731
         mass = per_trial(scenario.mass)
@@ -380,8 +380,11 @@ class TrialSimulator:
                        sums.implicit_slide, sums.hand_implicit, self.penetration, self.hold_penetration]
         sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
                   self.sdf, self.finger_sample, self.finger_weight, self.finger_normal]
+        # Friction, torsion, hardening and step: the same scalars close every contact kernel's inputs.
+        friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
+                    sim.hardening_ratio, sim.dt]
         if differentiable:
-            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out)
+            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction)
         else:
             wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:7], device=dev)
             wp.launch(
@@ -392,9 +395,7 @@ class TrialSimulator:
                         self.chunk_center, self.chunk_radius, self.chunk_feature, self.point_position,
                         self.point_weight,
                         self.point_normal, table, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
-                        buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, sim.friction_ratio,
-                        trial.torsion_length, sim.patch_torsion, sim.hardening_depth, sim.hardening_ratio, sim.dt,
-                        self.contact_index],
+                        buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, *friction, self.contact_index],
                 outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out],
                 device=dev,
             )
@@ -405,11 +406,10 @@ class TrialSimulator:
                         self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
                         self.finger_group_radius, buf_in.hand, buf_in.hand_vel,
                         buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
-                        buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, sim.friction_ratio, trial.torsion_length, sim.patch_torsion,
-                        sim.hardening_depth, sim.hardening_ratio, sim.dt,
-                        self.finger_contact_index, self.finger_contact_depth, self.finger_contact_grad],
-                outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n, buf_out.finger_entry_p,
-                         *contact_out],
+                        buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, *friction,
+                        self.finger_contact_index, self.finger_contact_depth, self.finger_contact_normal],
+                outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
+                         buf_out.finger_entry_p, *contact_out],
                 device=dev,
             )
         wp.launch(
@@ -435,9 +435,9 @@ class TrialSimulator:
             device=dev,
         )
 
-    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, contact_out) -> None:
+    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction) -> None:
         """The contact of ``step`` with the one-sample-a-thread kernels (exact adjoints)."""
-        sim, trial, fc, dev, W = self.sim, self.trial, self._fc, self.device, self.world_count
+        fc, dev, W = self._fc, self.device, self.world_count
         cap, S = self._point_capacity, self.finger_sample_count
         obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
                   self.point_normal, table]
@@ -447,22 +447,22 @@ class TrialSimulator:
                   outputs=[sums.pair_sum, sums.pair_patch], device=dev)
         wp.launch(fc.tape_finger_depth, dim=(W, 2, S),
                   inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in, buf_in.hand,
-                          buf_in.slide, buf_in.step, buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p],
+                          buf_in.slide, buf_in.step, buf_in.finger_stamp, buf_in.finger_entry_n,
+                          buf_in.finger_entry_p],
                   outputs=[sums.finger_sum, sums.finger_patch], device=dev)
         common = [state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
                   self.world_stiffness, self.world_damping, buf_in.step]
         moving = [buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel]
-        friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
-                    sim.hardening_ratio, sim.dt]
         wp.launch(fc.tape_object_forces, dim=(W, cap, fc.PAIRS),
-                  inputs=[*common, *obj_in, *moving, sums.pair_sum, sums.pair_patch, buf_in.stick, buf_in.twist, buf_in.stamp,
-                          buf_in.face, *friction],
+                  inputs=[*common, *obj_in, *moving, sums.pair_sum, sums.pair_patch, buf_in.stick, buf_in.twist,
+                          buf_in.stamp, buf_in.face, *friction],
                   outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out], device=dev)
         wp.launch(fc.tape_finger_forces, dim=(W, 2, S),
-                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick, buf_in.finger_twist,
-                          buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, *friction],
-                  outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n, buf_out.finger_entry_p,
-                           *contact_out],
+                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick,
+                          buf_in.finger_twist, buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p,
+                          *friction],
+                  outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
+                           buf_out.finger_entry_p, *contact_out],
                   device=dev)
 
     def _step(self, a: int) -> None:
