@@ -143,6 +143,33 @@ def test_protruding_fingers_meet_each_other(cube, make_control):
     assert not res.grasp.any()
 
 
+def test_fingers_close_symmetrically_under_load(cube):
+    """docs/protocol.md: the fingers are coupled to close symmetrically. A cube held while pushed 5 N
+    sideways (along the closing axis): the fingers' travels stay within 0.3 mm of each other (MuJoCo's
+    default equality softness let them differ by millimetres)."""
+    preset = get_preset("design")
+    sc = make_scenario(cube, 1, preset.trial, 0.0, seed=0)
+    control = SPACE.to_control(SPACE.neutral)
+    fingers = (mr.finger_pieces(control[0], 0, 5e-4), mr.finger_pieces(control[1], 1, 5e-4))
+    model = mujoco.MjModel.from_xml_string(
+        mr.build_mjcf(cube, [mr.object_geometry(cube[0])], sc, [(0, 0)], fingers, preset.trial))
+    data = mujoco.MjData(model)
+    times = (np.arange(int(round(1.1 / mr.DT))) + 1) * mr.DT
+    pos, vel, slide = mr.schedule_targets(times, sc.hover_z[0, 0], sc.grasp_z[0, 0], 0.0, preset.trial)
+    hand = model.joint("hx0").qposadr[0]
+    data.qpos[hand:hand + 3] = (0.0, 0.0, sc.hover_z[0, 0])
+    mujoco.mj_forward(model, data)
+    s0, s1 = model.joint("slide0_0").qposadr[0], model.joint("slide1_0").qposadr[0]
+    body = model.body("obj0").id
+    for i in range(len(times)):
+        data.xfrc_applied[body, 0] = 5.0 if times[i] > 0.9 else 0.0
+        data.ctrl[:6] = np.concatenate([pos[i], vel[i]])
+        data.ctrl[6:8] = slide[i]
+        mujoco.mj_step(model, data)
+    assert data.qpos[s0] > 0.01  # closed onto the cube
+    assert abs(data.qpos[s0] - data.qpos[s1]) < 3e-4, (data.qpos[s0], data.qpos[s1])
+
+
 def test_nudge_moves_every_pose_by_the_distance(cube):
     from scipy.spatial.transform import Rotation
 
@@ -172,6 +199,13 @@ def test_non_convex_object_is_decomposed(tmp_path, monkeypatch):
     assert geom.hull_excess > mr.CONVEX_TOLERANCE
     mr.object_geometry(obj)
     assert len(list((tmp_path / "coacd").glob("*.npz"))) == 1
+    # wgripper's copy of it on MuJoCo's geometry: a closed union of the parts, close to the L, same frame
+    same = mr.as_simulated(obj, geom)
+    union = trimesh.Trimesh(same.vertices, same.faces, process=False)
+    lshape = trimesh.Trimesh(obj.vertices, obj.faces, process=False)
+    assert union.is_volume and abs(union.volume / lshape.volume - 1.0) < 0.05
+    assert same.mass == obj.mass and np.array_equal(same.inertia_per_mass, obj.inertia_per_mass)
+    assert np.abs(trimesh.proximity.signed_distance(lshape, same.points)).max() < 2e-3
 
 
 def test_bad_inputs_name_themselves(cube):

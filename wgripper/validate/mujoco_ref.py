@@ -12,7 +12,8 @@ The model, per environment (``SPACING`` apart along x, many environments in one 
   (kv ``HAND_KV``, fed the schedule's velocity), each force-bounded at ``HAND_FORCE``. The targets follow
   ``kernels.hand_schedule.hand_state`` (copied here in NumPy by ``schedule_targets``).
 - **fingers**: two bodies (0.05 kg each) on slide joints toward the centre, travel 0..max_slide, coupled
-  by a joint equality, each with a position actuator (kp ``FINGER_KP``, kv ``FINGER_KV``) bounded by
+  by a joint equality as stiff as the contacts (solref ``SOLREF_TIMECONST``; MuJoCo's default 0.02 s let
+  a 5 N sideways push part them by 2 mm, where the protocol's fingers close symmetrically), each with a position actuator (kp ``FINGER_KP``, kv ``FINGER_KV``) bounded by
   F_grip whose target ramps open -> closed over close_time from t = 0.7 s. A finger's geometry is the
   solid between its back face and its displaced inner face, as convex pieces (``finger_pieces``); flat
   fingers are single boxes. The fingers collide with each other and with the object (siblings collide by
@@ -345,6 +346,30 @@ def object_geometry(
     return geom
 
 
+def as_simulated(obj: PreparedObject, geometry: ObjectGeometry | None = None) -> PreparedObject:
+    """``obj`` with its mesh and contact samples replaced by MuJoCo's geometry of it (the union of its
+    convex parts), its mass, inertia and frame kept: replaying trials in wgripper on this separates what
+    the reference's geometry changes from what its dynamics change (``scripts/replay_labels.py
+    --mujoco-geometry``)."""
+    import manifold3d
+    import trimesh
+
+    from ..objects.mesh import surface_samples
+
+    geometry = geometry or object_geometry(obj)
+    hulls = [manifold3d.Manifold.hull_points(np.asarray(p, dtype=np.float64)) for p in geometry.parts]
+    union = manifold3d.Manifold.batch_boolean(hulls, manifold3d.OpType.Add) if len(hulls) > 1 else hulls[0]
+    m = union.to_mesh()
+    mesh = trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts), process=False)
+    if not mesh.is_watertight:
+        raise ValueError(f"{obj.name}: the union of its {len(hulls)} convex parts is not a closed mesh")
+    faces = max(16, int(np.sum(np.linalg.norm(obj.point_normal, axis=1) > 0.5)))
+    points, normals, weight = surface_samples(mesh, faces, 0)
+    return dataclasses.replace(obj, vertices=np.asarray(mesh.vertices, dtype=np.float64),
+                               faces=np.asarray(mesh.faces, dtype=np.int64), points=points.astype(np.float32),
+                               point_normal=normals.astype(np.float32), point_weight=weight.astype(np.float32))
+
+
 def _coacd_parts(obj: PreparedObject, key: str, threshold: float, max_parts: int, cache: bool) -> list[np.ndarray]:
     import io
 
@@ -507,7 +532,7 @@ def build_mjcf(
         acts += [f'<velocity joint="h{a}{e}" kv="{_f(HAND_KV)}" {hf}/>' for a in "xyz"]
         ff = f'forcerange="{_f(-trial.grip_force)} {_f(trial.grip_force)}"'
         acts += [f'<position joint="slide{f}_{e}" kp="{_f(FINGER_KP)}" kv="{_f(FINGER_KV)}" {ff}/>' for f in (0, 1)]
-        eqs.append(f'<joint joint1="slide0_{e}" joint2="slide1_{e}" polycoef="0 1 0 0 0"/>')
+        eqs.append(f'<joint joint1="slide0_{e}" joint2="slide1_{e}" polycoef="0 1 0 0 0" solref="{_f(SOLREF_TIMECONST)} 1"/>')
     # Arena for contacts and constraints [MB]: a 16-trial model of decomposed mugs and 64 finger pieces used
     # 8 MB with the hand crushing every mug; MuJoCo warns (and we flag the trials) when it overflows.
     memory = max(16, len(pairs) * (1 + sum(fp.count for fp in fingers) // 32))
