@@ -2,6 +2,11 @@
 
     python scripts/replay_labels.py runs/fig2v3/boxes-es-s0/crosscheck.json dt=0.002 contact_stiffness=4e4
     python scripts/replay_labels.py docs/results/v2/crosscheck_bottles.json --design designed torsion_length=0.02
+    python scripts/replay_labels.py REPORT --mujoco-geometry
+
+With --mujoco-geometry every object is replayed with MuJoCo's geometry of it (its convex hull or the
+union of its convex parts, ``mujoco_ref.as_simulated``): what agreement is left then is the engines'
+dynamics, not the reference's approximation of the shape.
 
 A cheap way to try a setting against the reference engine: MuJoCo is not rerun, its per-trial labels
 come from the report of ``scripts/crosscheck_mujoco.py`` (which names its dataset, objects, seed,
@@ -35,6 +40,8 @@ def main(argv=None) -> int:
     p.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="TrialConfig / SimConfig fields")
     p.add_argument("--design", choices=["flat", "designed"], default="flat",
                    help="which fingers to replay ('designed' needs a report made with --run)")
+    p.add_argument("--mujoco-geometry", action="store_true",
+                   help="replay each object with MuJoCo's geometry of it (hull or union of convex parts)")
     args = p.parse_args(argv)
     path = Path(args.report)
     if not path.is_file():
@@ -67,6 +74,9 @@ def main(argv=None) -> int:
     if missing:
         p.error(f"{path}: objects {missing[:3]} are not in dataset {rep['dataset']!r}")
     objs = [by_name[n] for n in names]
+    if args.mujoco_geometry:
+        from wgripper.validate.mujoco_ref import as_simulated
+        objs = [as_simulated(o) for o in objs]
     preset = get_preset(base, **over)
     trials = int(rep["trials_per_object"])
     if args.design == "designed":
@@ -84,7 +94,7 @@ def main(argv=None) -> int:
     ms = np.array([[per[(n, k)]["shake"] for k in range(trials)] for n in names])
     pen = res.hold_penetration[0][g]
     print(json.dumps({
-        "report": str(path), "design": args.design, "overrides": over,
+        "report": str(path), "design": args.design, "overrides": over, "mujoco_geometry": args.mujoco_geometry,
         "wgripper": {"grasp": float(g.mean()), "shake": float(s.mean())},
         "mujoco": {"grasp": float(mg.mean()), "shake": float(ms.mean())},
         "agreement": {"grasp": float((g == mg).mean()), "shake": float((s == ms).mean())},

@@ -2,7 +2,13 @@
 
     python scripts/reproduce_fig2.py --budget default --seeds 0,1,2 --mujoco --out runs/fig2
 
-Each (dataset, method, seed) is a full design run in OUT/<dataset>-<method>-s<seed>; finished runs are
+--datasets takes built-in names and folders of meshes (``scripts/random_urdfs.py`` makes one from outside
+the families):
+
+    python scripts/reproduce_fig2.py --datasets runs/random_urdfs --methods es --mujoco --out runs/fig2u
+
+Each (dataset, method, seed) is a full design run in OUT/<dataset>-<method>-s<seed> (a folder by its
+last path component); finished runs are
 reused and interrupted ones resumed, so the script can be stopped and restarted. With --mujoco every
 run's best design is also replayed on its own held-out trials in MuJoCo (OUT/<run>/crosscheck.json,
 reused when present), and its MuJoCo gain goes beside the wgripper gain.
@@ -71,7 +77,7 @@ def main(argv=None) -> int:
             for seed in args.seeds:
                 cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=BUDGETS[args.budget],
                                       curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"))
-                run = out / f"{name}-{method}-s{seed}"
+                run = out / f"{Path(name).name}-{method}-s{seed}"  # a folder of meshes by its own name
                 t0 = time.time()
                 if (run / SUMMARY).is_file():
                     summary = json.loads((run / SUMMARY).read_text())

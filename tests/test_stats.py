@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wgripper.stats import OBJECT_INTERVAL, paired_gain, success_table
+from wgripper.stats import OBJECT_INTERVAL, paired_gain, paired_gains, success_table
 
 
 def test_object_intervals_see_spread_between_objects_that_per_trial_intervals_miss():
@@ -32,3 +32,22 @@ def test_paired_gain_resamples_objects_and_refuses_flat_trials():
     assert paired_gain(neutral, neutral)["score_ci"] == [0.0, 0.0]
     with pytest.raises(ValueError, match="per-object trials"):
         paired_gain(designed.ravel(), neutral.ravel())
+
+
+def test_paired_gains_are_paired_across_keys_and_match_the_single_gain():
+    rng = np.random.default_rng(1)
+    neutral = {k: (rng.random((12, 6)) < 0.6).astype(float) for k in ("grasp", "shake")}
+    designed = {k: v.copy() for k, v in neutral.items()}
+    designed["shake"][:4] = 1.0
+    designed["grasp"] = designed["shake"].copy()  # grasp gain = shake gain trial for trial
+    g = paired_gains(designed, neutral, keys=("grasp", "shake"), resamples=500, seed=3)
+    assert g["shake"] == pytest.approx((designed["shake"] - neutral["shake"]).mean())
+    assert g["shake_ci"][0] <= g["shake"] <= g["shake_ci"][1]
+    # the same resampled objects for both keys: equal differences give equal intervals only if paired
+    same = paired_gains({"a": designed["shake"], "b": designed["shake"]}, {"a": neutral["shake"], "b": neutral["shake"]},
+                        keys=("a", "b"), resamples=500, seed=3)
+    assert same["a_ci"] == same["b_ci"]
+    single = paired_gain(designed["shake"], neutral["shake"])
+    assert single["score"] == pytest.approx(g["shake"])
+    with pytest.raises(ValueError, match="per-object trials"):
+        paired_gains({"score": np.zeros(4)}, {"score": np.zeros(4)}, keys=("score",))

@@ -81,6 +81,23 @@ def paired_gain(designed: np.ndarray, neutral: np.ndarray) -> dict:
     return {"score": m, "score_ci": [lo, hi], "interval": OBJECT_INTERVAL}
 
 
+def paired_gains(designed: dict, neutral: dict, keys: tuple[str, ...] = ("score", "grasp", "shake"),
+                 resamples: int = 2000, seed: int = 0) -> dict:
+    """``paired_gain`` of several per-trial values at once (e.g. score, grasp and shake, each [objects,
+    trials] under its key), resampled with the same objects and trials so the intervals are paired:
+    {key: mean, key_ci: [low, high]} for every key."""
+    diff = np.stack([np.asarray(designed[k], dtype=np.float64) - np.asarray(neutral[k], dtype=np.float64)
+                     for k in keys])
+    if diff.ndim != 3:
+        raise ValueError(f"paired_gains needs per-object trials, shape [objects, trials], got {diff.shape[1:]}")
+    m, lo, hi = bootstrap_over_objects(diff, resamples, seed)
+    out = {}
+    for i, k in enumerate(keys):
+        out[k] = float(m[i])
+        out[f"{k}_ci"] = [float(lo[i]), float(hi[i])]
+    return out
+
+
 def bootstrap_over_objects(
     values: np.ndarray,
     resamples: int = 2000,

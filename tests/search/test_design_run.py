@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -26,8 +27,10 @@ def test_resumed_run_continues_exactly(tmp_path):
     broken = tmp_path / "broken"
     part = run_design(CFG, broken, stop_after=1)
     assert part == {"generations_done": 1, "finished": False}
-    run_design(CFG, broken, resume=True)
+    # how a run executes may change on resume (here the executor); what it computes may not
+    run_design(dataclasses.replace(CFG, executor="inprocess"), broken, resume=True)
     assert _records(broken) == _records(straight)
+    assert 'executor = "inprocess"' in (broken / "config.toml").read_text()
     a = json.loads((straight / "best_design.json").read_text())["design"]
     b = json.loads((broken / "best_design.json").read_text())["design"]
     np.testing.assert_array_equal(a, b)
@@ -60,7 +63,7 @@ def test_refuses_to_overwrite_and_bad_resume(tmp_path):
     with pytest.raises(ValueError, match="already holds a run"):
         run_design(CFG, tmp_path / "r")
     other = DesignRunConfig(dataset="boxes", dataset_count=5, seed=4, workers=1, search=BUDGETS["tiny"])
-    with pytest.raises(ValueError, match="config differs"):
+    with pytest.raises(ValueError, match="config differs .* in seed;"):
         run_design(other, tmp_path / "r", resume=True)
     with pytest.raises(FileNotFoundError, match="checkpoint"):
         run_design(CFG, tmp_path / "nothing", resume=True)

@@ -5,9 +5,10 @@ pinch centre (the v2 test failed it before the shake began)."""
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial.transform import Rotation
 
 from wgripper.config import get_preset
-from wgripper.gripper.design import FINGER_DROP, DesignSpace
+from wgripper.gripper.design import FINGER_DROP, OPEN_GAP, DesignSpace
 from wgripper.objects.mesh import prepare
 from wgripper.sim.trials import run_trials
 
@@ -35,6 +36,11 @@ def test_a_tall_object_held_still_passes_the_shake(tall_bar, device):
     below = pinch[:, 2] - traj["body_q"][-1, 0, 0, :, 2]
     # Its centre is further below the pinch than the shake radius: v2 would have called it dropped.
     assert np.all(below > _preset().trial.shake_radius), below
+    # Each finger travelled half the open gap less half the bar's width along the closing axis.
+    assert traj["slide"].shape == traj["time"].shape + (1, 1, 2)
+    rot = Rotation.from_quat(traj["body_q"][-1, 0, 0, :, 3:]).as_matrix()  # Warp quaternions are (x, y, z, w)
+    width = np.abs(rot[:, 0, :]) @ np.array([0.04, 0.04, 0.16])
+    np.testing.assert_allclose(traj["slide"][-1, 0, 0], (OPEN_GAP - width) / 2, atol=1e-3)
 
 
 def test_mujoco_labels_it_the_same(tall_bar):

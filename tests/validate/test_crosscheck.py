@@ -41,6 +41,8 @@ def test_crosscheck_reports_labels_of_both_engines(bench):
         assert set(row[k]["mujoco"]) == {"grasp", "shake"}
         assert 0.0 <= rep["agreement"][k]["grasp"] <= 1.0
         assert 0.0 <= rep["self_agreement"][k]["shake"] <= 1.0
+        # a cube held hard does not care about a 0.1 mm nudge, in wgripper either
+        assert rep["wgripper_self_agreement"][k]["grasp"] == 1.0
         for engine in ("wgripper", "mujoco"):
             assert rep["success"][engine][k]["trials"] == 4
     for engine in ("wgripper", "mujoco"):

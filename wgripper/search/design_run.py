@@ -32,6 +32,7 @@ import json
 import logging
 import pickle
 import time
+import dataclasses
 from dataclasses import dataclass, field
 from dataclasses import replace as dataclass_replace
 from pathlib import Path
@@ -56,6 +57,8 @@ log = logging.getLogger(__name__)
 
 CHECKPOINT = "checkpoint.pkl"
 CONFIG = "config.toml"
+EXECUTION_FIELDS = ("workers", "executor", "ray_address")
+"""Config fields that say how a run executes, not what it computes: a resumed run may change them."""
 GENERATIONS = "generations.jsonl"
 SUMMARY = "summary.json"
 
@@ -317,8 +320,14 @@ def run_design(
             raise FileNotFoundError(f"--resume: no {CHECKPOINT} in {out}")
         saved = load_run_config(out, "finish it with the wgripper release that started it, or start a new run "
                                      "with another --out")
+        differ = [f.name for f in dataclasses.fields(cfg)
+                  if f.name not in EXECUTION_FIELDS and getattr(saved, f.name) != getattr(cfg, f.name)]
+        if differ:
+            raise ValueError(f"--resume: the config differs from the run's {out / CONFIG} in {', '.join(differ)}; "
+                             "resume with the same settings (only how it runs may change: "
+                             f"{', '.join(EXECUTION_FIELDS)})")
         if saved != cfg:
-            raise ValueError(f"--resume: the config differs from the run's {out / CONFIG}; resume with the same settings")
+            atomic_write_text(out / CONFIG, cfg.to_toml())  # it goes on with these execution settings
         with open(ckpt, "rb") as f:
             state: RunState = pickle.load(f)  # our own run-directory state
         _truncate_generations(out / GENERATIONS, state.generation)

@@ -18,7 +18,9 @@ FINGER_SAMPLE_SPACING = 0.004
 BACK_SAMPLE_SPACING = 0.005
 """Spacing of the samples on the finger's back [m] (it only meets objects that reach around it)."""
 SDF_CELLS = 40
-"""Cells of an object's distance grid along its largest extent (spacing clamped to [1.5, 3] mm)."""
+"""Cells of an object's distance grid along its largest extent (spacing clamped to SDF_SPACING)."""
+SDF_SPACING = (0.0015, 0.003)
+"""Smallest and largest spacing of an object's distance grid [m]."""
 
 
 def morton_order(p: np.ndarray) -> np.ndarray:
@@ -72,11 +74,11 @@ def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
     """
     from ..kernels.object_sdf import build_sdf
 
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()))
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), SDF_CELLS, SDF_SPACING)
     if key in _SDF_CACHE:
         return _SDF_CACHE[key]
     lo, hi = obj.vertices.min(0), obj.vertices.max(0)
-    spacing = float(np.clip((hi - lo).max() / SDF_CELLS, 0.0015, 0.003))
+    spacing = float(np.clip((hi - lo).max() / SDF_CELLS, *SDF_SPACING))
     origin = lo - 2.0 * spacing
     dims = (np.ceil((hi - lo) / spacing).astype(np.int32) + 5)
     dev = wp.get_device(device)

@@ -484,23 +484,24 @@ class TrialSimulator:
     def run(self, capture: bool = True, progress=None, record_every: int = 0) -> float:
         """Simulate the loaded batch to the end of the trial; returns wall seconds.
 
-        With ``record_every`` = k > 0 the batch runs uncaptured and every k-th step's object pose and hand
-        position are kept in ``self.trajectory``: (times [n] s, body_q [n, world_count, 7], hand [n,
-        world_count, 3]), for failure analysis (``scripts/failure_modes.py``)."""
+        With ``record_every`` = k > 0 the batch runs uncaptured and every k-th step's object pose, hand
+        position and finger travel are kept in ``self.trajectory``: (times [n] s, body_q [n, world_count, 7],
+        hand [n, world_count, 3], slide [n, world_count]), for failure analysis (``scripts/failure_modes.py``)."""
         steps = int(round(TRIAL_DURATION / self.sim.dt))
         if steps % 2:
             raise ValueError(f"dt={self.sim.dt} gives an odd step count {steps} over {TRIAL_DURATION} s; choose a dt "
                              "that divides 1.5 s")
         t0 = time.perf_counter()
         if record_every:
-            times, poses, hands = [], [], []
+            times, poses, hands, slides = [], [], [], []
             for i in range(steps):
                 self._step(i % 2)
                 if (i + 1) % record_every == 0:
                     times.append((i + 1) * self.sim.dt)
                     poses.append(self.states[(i + 1) % 2].body_q.numpy().copy())
                     hands.append(self.buffers[(i + 1) % 2].hand.numpy().copy())
-            self.trajectory = (np.array(times), np.stack(poses), np.stack(hands))
+                    slides.append(self.buffers[(i + 1) % 2].slide.numpy().copy())
+            self.trajectory = (np.array(times), np.stack(poses), np.stack(hands), np.stack(slides))
         elif capture:
             # Record the two-step cycle once (state 0 -> 1 -> 0) and replay it.
             self._step(0)
@@ -559,7 +560,7 @@ def run_trials(
             [len(objects), trials, ...], e.g. a drawn scenario with perturbed poses).
         record_every: if k > 0, keep every k-th step's object pose and hand position (uncaptured, slower):
             ``info["trajectory"]`` = {"time": [n] s, "body_q": [n, design_count, object_count, trials, 7],
-            "hand": [n, ..., 3]}.
+            "hand": [n, ..., 3], "slide": [n, ...] each finger's travel toward the centre [m]}.
     """
     space = design_space or DesignSpace()
     designs = space.validate(np.atleast_2d(designs), "designs")
@@ -582,7 +583,7 @@ def run_trials(
     # of worlds, each simulated to the end, run ~25% faster than one sweep over all (see docs/benchmarks.md).
     chunk = layout.world_count if dev.is_cuda else min(layout.world_count, CPU_CHUNK_WORLDS)
     out = {k: [] for k in ("q", "grasp", "shake", "nonfinite", "pen", "hold_pen")}
-    traj_q, traj_hand = [], []
+    traj_q, traj_hand, traj_slide = [], [], []
     wall = 0.0
     for start in range(0, layout.world_count, chunk):
         sel = slice(start, min(start + chunk, layout.world_count))
@@ -590,9 +591,10 @@ def run_trials(
         sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial)
         wall += sim.run(capture=capture, record_every=record_every)
         if record_every:
-            times, poses, hands = sim.trajectory
+            times, poses, hands, slides = sim.trajectory
             traj_q.append(poses)
             traj_hand.append(hands)
+            traj_slide.append(slides[..., None])
         # On the CPU .numpy() is a view of Warp's memory, which the next chunk on this simulator
         # overwrites: copy.
         out["q"].append(sim.states[0].body_q.numpy().copy())
@@ -609,7 +611,8 @@ def run_trials(
             joined = np.concatenate(parts, axis=1)
             return joined.reshape(joined.shape[0], *layout.shape, joined.shape[-1])
 
-        info["trajectory"] = {"time": times, "body_q": per_world(traj_q), "hand": per_world(traj_hand)}
+        info["trajectory"] = {"time": times, "body_q": per_world(traj_q), "hand": per_world(traj_hand),
+                              "slide": per_world(traj_slide)[..., 0]}
     q = cat["q"]
     grasp = layout.unflatten(cat["grasp"].astype(bool))
     shake = layout.unflatten(cat["shake"].astype(bool))

@@ -4,7 +4,8 @@ Both engines replay one ``Scenario``; the report holds per-trial labels, per-tri
 each design in each engine and the paired designed-minus-flat gain per engine with a bootstrap interval
 over objects. A gain that does not appear in the reference engine is not a gain. With ``nudge`` MuJoCo also
 replays slightly moved poses, which measures how far MuJoCo agrees with itself: labels of trials on the
-edge of success flip under any perturbation, so engine-vs-engine agreement is bounded by it.
+edge of success flip under any perturbation, so engine-vs-engine agreement is bounded by it (wgripper
+replays them too, for its own self-agreement).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from ..config import Preset, get_preset
 from ..gripper.design import DesignSpace
 from ..objects.mesh import PreparedObject
 from ..sim.scenario import Scenario, make_scenario
-from ..stats import bootstrap_over_objects, success_table
+from ..stats import paired_gains, success_table
 from .mujoco_ref import MujocoTrials, nudge_scenario, object_geometry, run_mujoco_trials
 
 log = logging.getLogger(__name__)
@@ -45,14 +46,7 @@ def _agreement(g_a: np.ndarray, s_a: np.ndarray, g_b: np.ndarray, s_b: np.ndarra
 
 def _gain(flat: dict, designed: dict, resamples: int, seed: int) -> dict:
     """Paired designed - flat gain of score, grasp and shake, with bootstrap intervals over objects."""
-    keys = ("score", "grasp", "shake")
-    diff = np.stack([designed[k].astype(float) - flat[k].astype(float) for k in keys])
-    m, lo, hi = bootstrap_over_objects(diff, resamples, seed)
-    out = {}
-    for i, k in enumerate(keys):
-        out[k] = float(m[i])
-        out[f"{k}_ci"] = [float(lo[i]), float(hi[i])]
-    return out
+    return paired_gains(designed, flat, resamples=resamples, seed=seed)
 
 
 def _labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
@@ -88,7 +82,8 @@ def crosscheck(
         space: the design space of ``design`` (default: two independent fingers).
         scenario: the initial conditions to replay, arrays [len(objects), trials, ...] (default drawn from seed).
         nudge: if > 0, MuJoCo also replays every pose moved by this distance [m] and turned by ``nudge_angle``
-            [deg] in random directions, and the report gains MuJoCo-vs-MuJoCo agreement.
+            [deg] in random directions, and the report gains MuJoCo-vs-MuJoCo agreement ('self_agreement')
+            and wgripper-vs-wgripper agreement on the same nudged poses ('wgripper_self_agreement').
         resamples: bootstrap resamples of the gain intervals (>= 2000 recommended).
         envs_per_model: MuJoCo trials side by side in one model.
         device: Warp device of the wgripper run.
@@ -96,7 +91,8 @@ def crosscheck(
 
     Returns:
         A JSON-ready dict: 'trials' (per-trial labels of every engine and design), 'agreement',
-        'success', 'gain', 'self_agreement' (with nudge), 'finger_pieces', 'objects', 'timing'.
+        'success', 'gain', 'self_agreement' and 'wgripper_self_agreement' (with nudge), 'finger_pieces',
+        'objects', 'timing'.
     """
     from ..sim.trials import run_trials
 
@@ -134,10 +130,15 @@ def crosscheck(
 
     mj_runs = replay(scenario, "mujoco")
     mj = {k: _labels(r.grasp, r.shake) for k, r in mj_runs.items()}
-    nudged = None
+    nudged = wg_nudged = None
     if nudge > 0:
-        nudged_runs = replay(nudge_scenario(scenario, nudge, nudge_angle, seed), "mujoco_nudged")
+        nudged_scenario = nudge_scenario(scenario, nudge, nudge_angle, seed)
+        nudged_runs = replay(nudged_scenario, "mujoco_nudged")
         nudged = {k: _labels(r.grasp, r.shake) for k, r in nudged_runs.items()}
+        # wgripper against itself on the same nudged poses: how far apart two runs of one engine are.
+        ours_nudged = run_trials(np.stack([vectors[k] for k in DESIGNS]), objects, int(trials), difficulty, p,
+                                 seed=seed, design_space=space, device=device, scenario=nudged_scenario)
+        wg_nudged = {k: _labels(ours_nudged.grasp[i], ours_nudged.shake[i]) for i, k in enumerate(DESIGNS)}
 
     rows = []
     for o, obj in enumerate(objects):
@@ -183,6 +184,11 @@ def crosscheck(
         report["nudge"] = {"distance_m": nudge, "angle_deg": nudge_angle}
         report["self_agreement"] = {
             k: _agreement(mj[k]["grasp"], mj[k]["shake"], nudged[k]["grasp"], nudged[k]["shake"],
+                          ("original", "nudged"))
+            for k in DESIGNS
+        }
+        report["wgripper_self_agreement"] = {
+            k: _agreement(wg[k]["grasp"], wg[k]["shake"], wg_nudged[k]["grasp"], wg_nudged[k]["shake"],
                           ("original", "nudged"))
             for k in DESIGNS
         }
