@@ -73,8 +73,10 @@ def main(argv=None) -> int:
     from wgripper.validate.crosscheck import crosscheck, crosscheck_run
 
     quiet_warp()
+    from wgripper.cli_common import stage_bars
+
     common = dict(nudge=args.nudge, nudge_angle=args.nudge_angle, resamples=args.resamples,
-                  envs_per_model=args.envs, device=args.device)
+                  envs_per_model=args.envs, device=args.device, progress_fn=stage_bars())
     if args.run:
         try:
             report = crosscheck_run(args.run, args.trials, split=args.split, seed=args.seed,

@@ -50,6 +50,7 @@ def main(argv=None) -> int:
     from wgripper.search.compare import METHODS, aggregate, markdown_table, run_row
     from wgripper.search.curriculum import CurriculumConfig
     from wgripper.search.design_run import BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design
+    from wgripper.cli_common import stage_bars
     from wgripper.util import quiet_warp, write_json
 
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -87,7 +88,7 @@ def main(argv=None) -> int:
                 if args.eval_trials:
                     summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
                                "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
-                row = run_row(run, summary, method, args.mujoco)
+                row = run_row(run, summary, method, args.mujoco, progress_fn=stage_bars())
                 runs[run.name] = {"dataset": name, "method": method, "seed": seed, **row}
                 mj = f", MuJoCo {row['mujoco_gain']['score']:+.3f}" if row.get("mujoco_gain") else ""
                 print(f"{run.name}: gain {row['gain']['score']:+.3f}{mj} ({time.time() - t0:.0f} s this call, "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Callable
 
 DEVICE_HELP = "device to simulate (Warp) and train (torch) on: cpu, cuda or cuda:N"
 GRIPPER_HELP = ("the gripper the fingers are for: generic (the protocol's: 100 mm opening, 15 N), franka-hand "
@@ -40,3 +41,23 @@ def add_device_argument(parser: argparse.ArgumentParser, default: str | None = "
     """``--device``: where the command simulates or trains (the CPU unless asked)."""
     help_text = DEVICE_HELP if default is not None else f"{DEVICE_HELP} (default: {note})"
     parser.add_argument("--device", default=default, help=help_text)
+
+
+def stage_bars(unit_of: Callable[[str], str] | None = None) -> Callable[[str, int, int], None]:
+    """A progress_fn(stage, done, total) that shows one tqdm bar per stage on stderr (``validate.crosscheck``
+    calls it with stages 'object geometry', 'mujoco:flat', ...); ``unit_of(stage)`` names the unit."""
+    import sys
+
+    from tqdm import tqdm
+
+    bars: dict = {}
+
+    def progress(stage: str, done: int, total: int) -> None:
+        if stage not in bars:
+            unit = unit_of(stage) if unit_of else ("object" if stage == "object geometry" else "trial")
+            bars[stage] = tqdm(total=total, desc=stage, unit=unit, dynamic_ncols=True, file=sys.stderr)
+        bars[stage].update(done - bars[stage].n)
+        if done >= total:
+            bars[stage].close()
+
+    return progress

@@ -32,7 +32,12 @@ def test_crosscheck_reports_labels_of_both_engines(bench):
     space = DesignSpace()
     objs = bench.objects[:2]
     u = np.clip(space.neutral + np.random.default_rng(0).normal(0.0, 0.05, space.size), 0.0, 1.0)
-    rep = crosscheck(objs, u, 2, "design", difficulty=0.0, seed=0, nudge=1e-4, resamples=200)
+    calls = []
+    rep = crosscheck(objs, u, 2, "design", difficulty=0.0, seed=0, nudge=1e-4, resamples=200,
+                     progress_fn=lambda stage, done, total: calls.append((stage, done, total)))
+    assert calls[0] == ("object geometry", 0, 2) and ("object geometry", 2, 2) in calls
+    for stage in ("mujoco:flat", "mujoco:designed", "mujoco_nudged:flat"):
+        assert (stage, 0, 4) in calls and (stage, 4, 4) in calls
     assert len(rep["trials"]) == 4
     row = rep["trials"][0]
     assert row["object"] == objs[0].name and row["trial"] == 0

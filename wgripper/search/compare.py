@@ -27,9 +27,10 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def run_row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
+def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=None) -> dict:
     """One run's figures: held-out success and gain, the training score of its best design, and (with
-    ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing).
+    ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing;
+    ``progress_fn(stage, done, total)`` follows its stages, ``validate.crosscheck``).
 
     The training score is ``best_design.json``'s, at D on every training object for runs whose file says
     so (``score_at``); older curriculum runs recorded a score at d < D there, so "selected" is only fair
@@ -46,7 +47,7 @@ def run_row(run: Path, summary: dict, method: str, mujoco: bool) -> dict:
             from ..util import write_json
             from ..validate.crosscheck import crosscheck_run
 
-            cc = crosscheck_run(run, summary["trials_per_object"])
+            cc = crosscheck_run(run, summary["trials_per_object"], progress_fn=progress_fn)
             write_json(path, cc)
         g = cc["gain"]
         # The replay draws its own held-out trials (seed + trials per object): both engines' gains on them.

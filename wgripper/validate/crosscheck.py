@@ -87,7 +87,8 @@ def crosscheck(
         resamples: bootstrap resamples of the gain intervals (>= 2000 recommended).
         envs_per_model: MuJoCo trials side by side in one model.
         device: Warp device of the wgripper run.
-        progress_fn: called as progress_fn(stage, done, total) with stage 'mujoco:flat' etc.
+        progress_fn: called as progress_fn(stage, done, total) with stage 'object geometry' (objects),
+            'mujoco:flat' etc. (trials).
 
     Returns:
         A JSON-ready dict: 'trials' (per-trial labels of every engine and design), 'agreement',
@@ -117,13 +118,21 @@ def crosscheck(
     wg = {k: _labels(ours.grasp[i], ours.shake[i]) for i, k in enumerate(DESIGNS)}
 
     t0 = time.perf_counter()
-    geometries = [object_geometry(o) for o in objects]
+    geometries = []
+    if progress_fn is not None:
+        progress_fn("object geometry", 0, len(objects))
+    for i, o in enumerate(objects):  # a coacd decomposition takes seconds per object (cached on disk)
+        geometries.append(object_geometry(o))
+        if progress_fn is not None:
+            progress_fn("object geometry", i + 1, len(objects))
     geometry_s = time.perf_counter() - t0
 
     def replay(sc: Scenario, tag: str) -> dict[str, MujocoTrials]:
         out = {}
         for k in DESIGNS:
             cb = None if progress_fn is None else (lambda done, total, s=f"{tag}:{k}": progress_fn(s, done, total))
+            if cb is not None:
+                cb(0, int(sc.position.shape[0] * sc.position.shape[1]))
             out[k] = run_mujoco_trials(objects, sc, space.to_control(vectors[k]), p, envs_per_model=envs_per_model,
                                        geometries=geometries, progress_fn=cb)
         return out
