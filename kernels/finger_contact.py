@@ -945,9 +945,7 @@ def commit_contact(
     r: wp.vec3,
     slide_sign: float,
     gripper: bool,
-    depth: float,
     dt: float,
-    in_hold: bool,
     wrench_out: wp.array[wp.spatial_vector],
     finger_force_out: wp.array[float],
     hand_force_out: wp.array[wp.vec3],
@@ -955,8 +953,6 @@ def commit_contact(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
-    penetration_out: wp.array[float],
-    hold_penetration_out: wp.array[float],
 ):
     """Atomically add one contact (force f at lever r, torque tau, implicit weights imp along n) to its
     world's accumulators; a ``gripper`` contact also reacts on the hand and (slide_sign) the slide."""
@@ -969,9 +965,16 @@ def commit_contact(
         wp.atomic_add(finger_force_out, world, -slide_sign * f[0])
         wp.atomic_add(hand_force_out, world, -f)
         wp.atomic_add(hand_implicit_out, world, (imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)) * dt)
-        wp.atomic_max(penetration_out, world, depth)
-        if in_hold:
-            wp.atomic_max(hold_penetration_out, world, depth)
+
+
+@wp.func
+def record_penetration(world: int, depth: float, t: float, penetration_out: wp.array[float],
+                       hold_penetration_out: wp.array[float]):
+    """Atomically keep a gripper contact's interpenetration depth [m] at time t [s] in its world's maxima
+    (over the trial, and over the hold)."""
+    wp.atomic_max(penetration_out, world, depth)
+    if t >= HOLD_START and t <= HOLD_END:
+        wp.atomic_max(hold_penetration_out, world, depth)
 
 
 @wp.kernel
@@ -1105,11 +1108,11 @@ def tape_object_forces(
             )
             s_new = s_f
             tw_new = tw_f
-            t = float(step) * dt
-            commit_contact(world, f, tau, imp, n, r, slide_sign, pair != PAIR_FLOOR, depth, dt,
-                           t >= HOLD_START and t <= HOLD_END, wrench_out, finger_force_out, hand_force_out,
-                           implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out,
-                           penetration_out, hold_penetration_out)
+            commit_contact(world, f, tau, imp, n, r, slide_sign, pair != PAIR_FLOOR, dt, wrench_out,
+                           finger_force_out, hand_force_out, implicit_mat_out, implicit_vec_out,
+                           implicit_slide_out, hand_implicit_out)
+            if pair != PAIR_FLOOR:
+                record_penetration(world, depth, float(step) * dt, penetration_out, hold_penetration_out)
         stick_out[world, i, pair] = s_new
         twist_out[world, i, pair] = tw_new
         if pair == PAIR_LEFT:
@@ -1235,10 +1238,7 @@ def tape_finger_forces(
         depth, n, n0, p0 = finger_push(X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
                                        stamp_in[world, finger, i] == step - 1, finger_normal[design, finger, i], finger)
         # The interpenetration, whichever way the sample is pushed.
-        wp.atomic_max(penetration_out, world, d)
-        t_now = float(step) * dt
-        if t_now >= HOLD_START and t_now <= HOLD_END:
-            wp.atomic_max(hold_penetration_out, world, d)
+        record_penetration(world, d, float(step) * dt, penetration_out, hold_penetration_out)
     if d > 0.0 and depth > 0.0:
         slide_sign = 1.0
         if finger == 1:
@@ -1265,10 +1265,8 @@ def tape_finger_forces(
         )
         s_new = s_f
         tw_new = tw_f
-        t = float(step) * dt
-        commit_contact(world, f, tau, imp, n, r, slide_sign, True, d, dt, t >= HOLD_START and t <= HOLD_END,
-                       wrench_out, finger_force_out, hand_force_out, implicit_mat_out, implicit_vec_out,
-                       implicit_slide_out, hand_implicit_out, penetration_out, hold_penetration_out)
+        commit_contact(world, f, tau, imp, n, r, slide_sign, True, dt, wrench_out, finger_force_out,
+                       hand_force_out, implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
     stick_out[world, finger, i] = s_new
     twist_out[world, finger, i] = tw_new
     stamp_out[world, finger, i] = step

@@ -43,9 +43,9 @@ def add_device_argument(parser: argparse.ArgumentParser, default: str | None = "
     parser.add_argument("--device", default=default, help=help_text)
 
 
-def stage_bars(unit_of: Callable[[str], str] | None = None) -> Callable[[str, int, int], None]:
+def stage_bars() -> Callable[[str, int, int], None]:
     """A progress_fn(stage, done, total) that shows one tqdm bar per stage on stderr (``validate.crosscheck``
-    calls it with stages 'object geometry', 'mujoco:flat', ...); ``unit_of(stage)`` names the unit."""
+    calls it with stages 'object geometry', counted in objects, and 'mujoco:flat', ..., in trials)."""
     import sys
 
     from tqdm import tqdm
@@ -54,7 +54,7 @@ def stage_bars(unit_of: Callable[[str], str] | None = None) -> Callable[[str, in
 
     def progress(stage: str, done: int, total: int) -> None:
         if stage not in bars:
-            unit = unit_of(stage) if unit_of else ("object" if stage == "object geometry" else "trial")
+            unit = "object" if stage == "object geometry" else "trial"
             bars[stage] = tqdm(total=total, desc=stage, unit=unit, dynamic_ncols=True, file=sys.stderr)
         bars[stage].update(done - bars[stage].n)
         if done >= total:

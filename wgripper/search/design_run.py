@@ -32,8 +32,7 @@ import json
 import logging
 import pickle
 import time
-import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from dataclasses import replace as dataclass_replace
 from pathlib import Path
 from typing import Callable
@@ -320,7 +319,7 @@ def run_design(
             raise FileNotFoundError(f"--resume: no {CHECKPOINT} in {out}")
         saved = load_run_config(out, "finish it with the wgripper release that started it, or start a new run "
                                      "with another --out")
-        differ = [f.name for f in dataclasses.fields(cfg)
+        differ = [f.name for f in fields(cfg)
                   if f.name not in EXECUTION_FIELDS and getattr(saved, f.name) != getattr(cfg, f.name)]
         if differ:
             raise ValueError(f"--resume: the config differs from the run's {out / CONFIG} in {', '.join(differ)}; "

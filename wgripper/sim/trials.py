@@ -114,8 +114,9 @@ class StepBuffers:
     """The surface point (object frame) [m] where it entered, the same shape."""
 
     FIELDS = ("step", "slide", "slide_vel", "hand", "hand_vel", "stick", "twist", "finger_stick", "finger_twist",
-              "stamp", "finger_stamp", "face", "finger_entry_n",
-              "finger_entry_p")
+              "stamp", "finger_stamp", "face", "finger_entry_n", "finger_entry_p")
+    UNSET = {"stamp": -2, "finger_stamp": -2, "face": -1}
+    """Start values of the fields that do not start at zero: stamps older than any step, no face."""
 
     @staticmethod
     def zeros(world_count: int, capacity: int, finger_samples: int, device, requires_grad: bool = False
@@ -130,9 +131,9 @@ class StepBuffers:
             step=wp.zeros(n, dtype=int, device=device), slide=z(n), slide_vel=z(n), hand=z(n, wp.vec3),
             hand_vel=z(n, wp.vec3), stick=z((n, capacity, PAIRS), wp.vec3), twist=z((n, capacity, PAIRS)),
             finger_stick=z((n, 2, finger_samples), wp.vec3), finger_twist=z((n, 2, finger_samples)),
-            stamp=wp.full((n, capacity), -2, dtype=int, device=device),
-            finger_stamp=wp.full((n, 2, finger_samples), -2, dtype=int, device=device),
-            face=wp.full((n, capacity, 2), -1, dtype=int, device=device),
+            stamp=wp.full((n, capacity), StepBuffers.UNSET["stamp"], dtype=int, device=device),
+            finger_stamp=wp.full((n, 2, finger_samples), StepBuffers.UNSET["finger_stamp"], dtype=int, device=device),
+            face=wp.full((n, capacity, 2), StepBuffers.UNSET["face"], dtype=int, device=device),
             finger_entry_n=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
             finger_entry_p=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
         )
@@ -299,10 +300,8 @@ class TrialSimulator:
             self._point_capacity = cap
         for b in self.buffers:
             for name in StepBuffers.FIELDS:
-                if name in ("stamp", "finger_stamp"):
-                    getattr(b, name).fill_(-2)
-                elif name == "face":
-                    getattr(b, name).fill_(-1)
+                if name in StepBuffers.UNSET:
+                    getattr(b, name).fill_(StepBuffers.UNSET[name])
                 elif name != "hand":
                     getattr(b, name).zero_()
         self.contact_index = wp.zeros((self.world_count, cap), dtype=int, device=dev)
@@ -558,7 +557,8 @@ def run_trials(
         device: Warp device, e.g. "cpu" or "cuda:0".
         scenario: the initial conditions to use instead of drawing them from ``seed`` (arrays of shape
             [len(objects), trials, ...], e.g. a drawn scenario with perturbed poses).
-        record_every: if k > 0, keep every k-th step's object pose and hand position (uncaptured, slower):
+        record_every: if k > 0, keep every k-th step's object pose, hand position and finger travel
+            (uncaptured, slower):
             ``info["trajectory"]`` = {"time": [n] s, "body_q": [n, design_count, object_count, trials, 7],
             "hand": [n, ..., 3], "slide": [n, ...] each finger's travel toward the centre [m]}.
     """

@@ -44,11 +44,6 @@ def _agreement(g_a: np.ndarray, s_a: np.ndarray, g_b: np.ndarray, s_b: np.ndarra
     }
 
 
-def _gain(flat: dict, designed: dict, resamples: int, seed: int) -> dict:
-    """Paired designed - flat gain of score, grasp and shake, with bootstrap intervals over objects."""
-    return paired_gains(designed, flat, resamples=resamples, seed=seed)
-
-
 def _labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
     return {"grasp": grasp, "shake": shake, "score": (grasp.astype(float) + shake.astype(float)) / 2.0}
 
@@ -172,8 +167,8 @@ def crosscheck(
         "agreement": {k: _agreement(wg[k]["grasp"], wg[k]["shake"], mj[k]["grasp"], mj[k]["shake"]) for k in DESIGNS},
         "success": {"wgripper": {k: table(wg[k]) for k in DESIGNS}, "mujoco": {k: table(mj[k]) for k in DESIGNS}},
         "gain": {
-            "wgripper": _gain(wg["flat"], wg["designed"], resamples, seed),
-            "mujoco": _gain(mj["flat"], mj["designed"], resamples, seed),
+            "wgripper": paired_gains(wg["designed"], wg["flat"], resamples=resamples, seed=seed),
+            "mujoco": paired_gains(mj["designed"], mj["flat"], resamples=resamples, seed=seed),
             "resamples": int(resamples), "interval": "95% bootstrap over objects, trials nested",
         },
         "finger_pieces": {
@@ -202,7 +197,8 @@ def crosscheck(
             for k in DESIGNS
         }
         report["success"]["mujoco_nudged"] = {k: table(nudged[k]) for k in DESIGNS}
-        report["gain"]["mujoco_nudged"] = _gain(nudged["flat"], nudged["designed"], resamples, seed)
+        report["gain"]["mujoco_nudged"] = paired_gains(nudged["designed"], nudged["flat"], resamples=resamples,
+                                                       seed=seed)
     n = int(ours.grasp[0].size)
     mj_wall = sum(r.wall_time for r in mj_runs.values())
     mj_setup = sum(r.setup_time for r in mj_runs.values())

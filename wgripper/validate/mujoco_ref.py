@@ -13,11 +13,12 @@ The model, per environment (``SPACING`` apart along x, many environments in one 
   ``kernels.hand_schedule.hand_state`` (copied here in NumPy by ``schedule_targets``).
 - **fingers**: two bodies (0.05 kg each) on slide joints toward the centre, travel 0..max_slide, coupled
   by a joint equality as stiff as the contacts (solref ``SOLREF_TIMECONST``; MuJoCo's default 0.02 s let
-  a 5 N sideways push part them by 2 mm, where the protocol's fingers close symmetrically), each with a position actuator (kp ``FINGER_KP``, kv ``FINGER_KV``) bounded by
-  F_grip whose target ramps open -> closed over close_time from t = 0.7 s. A finger's geometry is the
-  solid between its back face and its displaced inner face, as convex pieces (``finger_pieces``); flat
-  fingers are single boxes. The fingers collide with each other and with the object (siblings collide by
-  default; finger and palm share a parent-child pair and are excluded, as they touch by construction).
+  a 5 N sideways push part them by 2 mm, where the protocol's fingers close symmetrically), each with a
+  position actuator (kp ``FINGER_KP``, kv ``FINGER_KV``) bounded by F_grip whose target ramps open ->
+  closed over close_time from t = 0.7 s. A finger's geometry is the solid between its back face and its
+  displaced inner face, as convex pieces (``finger_pieces``); flat fingers are single boxes. The fingers
+  collide with each other and with the object (siblings collide by default; finger and palm share a
+  parent-child pair and are excluded, as they touch by construction).
 - **object**: a free body with the trial's mass, inertia = inertia_per_mass x mass and its centre of mass
   at the body origin (the ``PreparedObject`` frame); geometry its convex hull when the mesh is close to
   convex, else a coacd convex decomposition (``object_geometry``).
@@ -532,7 +533,8 @@ def build_mjcf(
         acts += [f'<velocity joint="h{a}{e}" kv="{_f(HAND_KV)}" {hf}/>' for a in "xyz"]
         ff = f'forcerange="{_f(-trial.grip_force)} {_f(trial.grip_force)}"'
         acts += [f'<position joint="slide{f}_{e}" kp="{_f(FINGER_KP)}" kv="{_f(FINGER_KV)}" {ff}/>' for f in (0, 1)]
-        eqs.append(f'<joint joint1="slide0_{e}" joint2="slide1_{e}" polycoef="0 1 0 0 0" solref="{_f(SOLREF_TIMECONST)} 1"/>')
+        eqs.append(f'<joint joint1="slide0_{e}" joint2="slide1_{e}" polycoef="0 1 0 0 0" '
+                   f'solref="{_f(SOLREF_TIMECONST)} 1"/>')
     # Arena for contacts and constraints [MB]: a 16-trial model of decomposed mugs and 64 finger pieces used
     # 8 MB with the hand crushing every mug; MuJoCo warns (and we flag the trials) when it overflows.
     memory = max(16, len(pairs) * (1 + sum(fp.count for fp in fingers) // 32))
