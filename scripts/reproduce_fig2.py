@@ -2,6 +2,11 @@
 
     python scripts/reproduce_fig2.py --budget default --seeds 0,1,2 --mujoco --out runs/fig2
 
+--methods takes es, cl, gen (the learned model's proposals and a small simulated check) and es-gen (ES whose
+candidates the model screens); gen and es-gen use the shipped model unless --model is given:
+
+    python scripts/reproduce_fig2.py --datasets boxes,adversarial --methods es,gen,es-gen --mujoco --out runs/fig2h
+
 --datasets takes built-in names and folders of meshes (``scripts/random_urdfs.py`` makes one from outside
 the families):
 
@@ -49,6 +54,7 @@ def main(argv=None) -> int:
     from wgripper.objects.datasets import BUILTIN
     from wgripper.search.compare import METHODS, aggregate, markdown_table, run_row
     from wgripper.search.curriculum import CurriculumConfig
+    from wgripper.search.surrogate import SurrogateConfig
     from wgripper.search.design_run import BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design
     from wgripper.cli_common import stage_bars
     from wgripper.util import quiet_warp, write_json
@@ -57,7 +63,8 @@ def main(argv=None) -> int:
     p.add_argument("--budget", default="default", choices=sorted(BUDGETS))
     p.add_argument("--out", default="runs/fig2")
     p.add_argument("--datasets", default=",".join(BUILTIN))
-    p.add_argument("--methods", default="es,cl", help="es, cl or both (default: %(default)s)")
+    p.add_argument("--methods", default="es,cl", help="comma-separated: es, cl, gen, es-gen (default: %(default)s)")
+    p.add_argument("--model", default="", help="the model of gen and es-gen (default: the shipped ensemble)")
     p.add_argument("--seeds", type=_seeds, default=[0, 1, 2], help="search seeds (default: 0,1,2)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--eval-trials", type=int, default=0,
@@ -66,7 +73,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     if not methods or set(methods) - set(METHODS):
-        p.error(f"--methods must be es, cl or es,cl, got {args.methods!r}")
+        p.error(f"--methods must be a comma-separated subset of {', '.join(METHODS)}, got {args.methods!r}")
     if args.eval_trials < 0:
         p.error(f"--eval-trials must be >= 0, got {args.eval_trials}")
     quiet_warp()
@@ -77,7 +84,9 @@ def main(argv=None) -> int:
         for method in methods:
             for seed in args.seeds:
                 cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=BUDGETS[args.budget],
-                                      curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"))
+                                      method={"es": "cma", "cl": "cma"}.get(method, method),
+                                      curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"),
+                                      surrogate=SurrogateConfig(model=args.model))
                 run = out / f"{Path(name).name}-{method}-s{seed}"  # a folder of meshes by its own name
                 t0 = time.time()
                 if (run / SUMMARY).is_file():
@@ -122,7 +131,9 @@ def _plot(table: dict, path: Path) -> None:
     width = 0.8 / len(series)
     fig, ax = plt.subplots(figsize=(max(4.8, 1.8 + 1.3 * len(names)), 3.4), dpi=120)
     colours = {("es", "gain"): "tab:blue", ("es", "mujoco_gain"): "lightsteelblue",
-               ("cl", "gain"): "tab:orange", ("cl", "mujoco_gain"): "navajowhite"}
+               ("cl", "gain"): "tab:orange", ("cl", "mujoco_gain"): "navajowhite",
+               ("gen", "gain"): "tab:green", ("gen", "mujoco_gain"): "palegreen",
+               ("es-gen", "gain"): "tab:purple", ("es-gen", "mujoco_gain"): "thistle"}
     for k, (m, e) in enumerate(series):
         s = [table[n].get(m, {}).get(e) for n in names]
         mean = np.array([v["mean"] if v else np.nan for v in s])

@@ -9,7 +9,7 @@ from wgripper.search import compare as fig2
 def _run(method, seed, gain, train, mj=None):
     row = {"dataset": "boxes", "method": method, "seed": seed, "neutral": {"score": 0.5},
            "designed": {"score": 0.5 + gain}, "gain": {"score": gain, "score_ci": [gain - 0.05, gain + 0.05]},
-           "train_score": train, "wall_s": 600.0}
+           "train_score": train, "wall_s": 600.0, "simulated_trials": 46080 if method in ("es", "cl") else 1440}
     if mj is not None:
         row["mujoco_gain"] = {"score": mj, "score_ci": [mj - 0.01, mj + 0.01]}
         row["replay_gain"] = {"score": gain, "score_ci": [gain - 0.05, gain + 0.05]}
@@ -19,16 +19,21 @@ def _run(method, seed, gain, train, mj=None):
 def test_selection_uses_training_scores_never_test_gains():
     # Seed 0: CL has the higher test gain but the lower training score, so ES is selected.
     runs = {"a": _run("es", 0, 0.10, 0.9, 0.05), "b": _run("cl", 0, 0.30, 0.8, 0.20),
-            "c": _run("es", 1, 0.20, 0.7, 0.15), "d": _run("cl", 1, 0.00, 0.9, 0.00)}
-    table = fig2.aggregate(runs, [0, 1], ["es", "cl"])["boxes"]
+            "c": _run("es", 1, 0.20, 0.7, 0.15), "d": _run("cl", 1, 0.00, 0.9, 0.00),
+            # The learned model's runs record a check's score, not one at D on every training object: they
+            # stand in the table but never in "selected".
+            "e": _run("gen", 0, 0.50, 0.99), "f": _run("gen", 1, 0.50, 0.99)}
+    table = fig2.aggregate(runs, [0, 1], ["es", "cl", "gen"])["boxes"]
     assert table["selected"]["methods"] == ["es", "cl"]
     assert table["selected"]["gain"]["per_seed"] == [0.10, 0.00]
     assert table["es"]["gain"] == {"mean": pytest.approx(0.15), "min": 0.10, "max": 0.20, "per_seed": [0.10, 0.20]}
     assert table["es"]["gain_ci_excludes_zero"] == 2 and table["cl"]["gain_ci_excludes_zero"] == 1
     assert table["es"]["mujoco_gain"]["per_seed"] == [0.05, 0.15] and table["es"]["mujoco_gain_ci_excludes_zero"] == 2
-    md = fig2.markdown_table(fig2.aggregate(runs, [0, 1], ["es", "cl"]), "default", [0, 1])
+    assert table["gen"]["simulated_trials"]["mean"] == 1440
+    md = fig2.markdown_table(fig2.aggregate(runs, [0, 1], ["es", "cl", "gen"]), "default", [0, 1])
     assert ("| boxes | 0.500 | ES | 0.650 | +0.150 [+0.100, +0.200] | 2/2 | +0.150 [+0.100, +0.200] "
-            "| +0.100 [+0.050, +0.150] | 2/2 | 600 |") in md
+            "| +0.100 [+0.050, +0.150] | 2/2 | 600 | 46080 |") in md
+    assert "| boxes | 0.500 | GEN | 1.000 | +0.500 [+0.500, +0.500] | 2/2 |" in md
 
 
 def test_seed_lists_are_checked():

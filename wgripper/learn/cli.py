@@ -33,6 +33,7 @@ def add_gen_parser(sub) -> None:
     t.add_argument("--out", required=True, help="model folder")
     t.add_argument("--model", default="gen", choices=["gen", "deepsets"], help="which model")
     t.add_argument("--epochs", type=int, default=12, help="passes over the training rows")
+    t.add_argument("--hidden", type=int, default=64, help="width of every hidden layer and of the node states")
     t.add_argument("--seed", type=int, default=0, help="seed of the weights, validation split and batch order")
     t.add_argument("--resume", action="store_true", help="continue from OUT/train_state.pt")
     t.add_argument("--no-mirror", dest="mirror", action="store_false",
@@ -104,7 +105,7 @@ def cmd_dataset(args) -> int:
 def cmd_train(args) -> int:
     from .train import TrainConfig, train
 
-    cfg = TrainConfig(model=args.model, epochs=args.epochs, seed=args.seed, mirror=args.mirror,
+    cfg = TrainConfig(model=args.model, epochs=args.epochs, hidden=args.hidden, seed=args.seed, mirror=args.mirror,
                       point_pool=args.point_pool)
     rep = train(cfg, args.data, args.out, resume=args.resume, device=args.device)
     _print_metrics(rep["metrics"])

@@ -97,15 +97,35 @@ class GEN(nn.Module):
 
     def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
         """points [B, P, 3] (pinch frame, m), flags [B, P] int, difficulty [B] (m/s) -> logits [B, 2]."""
+        return self.finish(self.scatter(points, flags), difficulty)
+
+    def scatter(self, points: torch.Tensor, flags: torch.Tensor) -> dict[str, torch.Tensor]:
+        """What a set of points writes onto the mesh, as sums over the points (shapes [B, ...]).
+
+        Sums over disjoint sets of points add (``combine``), so the writes of bodies that do not change
+        (an object in a fixed pose) are computed once, and those of many finger designs are paired with
+        them cheaply: ``finish(combine(a, b), d)`` equals ``forward`` on the points of a and b together.
+        """
         onehot = nn.functional.one_hot(flags, self.flags).to(points.dtype)
         enc = self.encoder(torch.cat([points / 0.05, onehot], -1))  # [B, P, H]
         w = soft_nn_weights(points, self.node_pos, self.log_sharpness)  # [B, P, N]
-        mass = w.sum(1)  # [B, N]
-        body_mass = torch.einsum("bpn,bpf->bnf", w, onehot)  # [B, N, flags]
-        mean = torch.einsum("bpn,bph->bnh", w, enc) / (mass.unsqueeze(-1) + 1.0)
         top = enc.detach().amax(1, keepdim=True)  # [B, 1, H]: a constant shift for a stable exp
-        softmax_pool = torch.log(torch.einsum("bpn,bph->bnh", w, torch.exp(enc - top)) + 1e-4) + top
-        h = self.write(torch.cat([mean, softmax_pool, torch.log1p(body_mass)], -1))
+        return {
+            "mass": w.sum(1),  # [B, N]
+            "body_mass": torch.einsum("bpn,bpf->bnf", w, onehot),  # [B, N, flags]
+            "enc_mass": torch.einsum("bpn,bph->bnh", w, enc),  # attention-weighted sum of the encodings
+            "exp_mass": torch.einsum("bpn,bph->bnh", w, torch.exp(enc - top)),  # the same of exp(enc - top)
+            "top": top,
+            "enc_sum": enc.sum(1), "enc_max": enc.amax(1),  # [B, H]
+            "count": torch.full(points.shape[:1], float(points.shape[1]), dtype=points.dtype, device=points.device),
+        }
+
+    def finish(self, parts: dict[str, torch.Tensor], difficulty: torch.Tensor) -> torch.Tensor:
+        """Logits [B, 2] from the mesh writes of all points (``scatter``, ``combine``) and d [B]."""
+        mass = parts["mass"]
+        mean = parts["enc_mass"] / (mass.unsqueeze(-1) + 1.0)
+        softmax_pool = torch.log(parts["exp_mass"] + 1e-4) + parts["top"]
+        h = self.write(torch.cat([mean, softmax_pool, torch.log1p(parts["body_mass"])], -1))
         src, dst = self.edges
         rel = self.msg_rel((self.node_pos[src] - self.node_pos[dst]) / 0.05)  # [E, H]
         deg = torch.zeros(self.node_pos.shape[0], device=h.device, dtype=h.dtype).index_add_(
@@ -118,9 +138,26 @@ class GEN(nn.Module):
         rq = soft_nn_weights(self.query_pos, self.node_pos, self.log_sharpness)  # [Q, N]
         read = torch.einsum("qn,bnh->bqh", rq, h).flatten(1)
         # The fraction of input mass near the pinch tells the decoder how much object is in reach.
-        near = torch.einsum("qn,bn->b", rq, mass).unsqueeze(-1) / points.shape[1]
-        pooled = torch.cat([h.mean(1), h.amax(1)] + ([enc.mean(1), enc.amax(1)] if self.point_pool else []), -1)
-        return self.decoder(torch.cat([read, pooled, torch.log1p(near), difficulty.unsqueeze(-1)], -1))
+        near = torch.einsum("qn,bn->b", rq, mass).unsqueeze(-1) / parts["count"].unsqueeze(-1)
+        pooled = [h.mean(1), h.amax(1)]
+        if self.point_pool:
+            pooled += [parts["enc_sum"] / parts["count"].unsqueeze(-1), parts["enc_max"]]
+        return self.decoder(torch.cat([read, torch.cat(pooled, -1), torch.log1p(near), difficulty.unsqueeze(-1)], -1))
+
+
+def combine(a: dict[str, torch.Tensor], b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The writes of two disjoint point sets as one (``GEN.scatter``, ``DeepSets.scatter``; broadcasting)."""
+    out = {}
+    for k in a:
+        if k in ("enc_max", "pool_max"):
+            out[k] = torch.maximum(a[k], b[k])
+        elif k not in ("top", "exp_mass"):
+            out[k] = a[k] + b[k]
+    if "top" in a:  # soft-maximum sums, each relative to its own shift: rescale to the common one
+        top = torch.maximum(a["top"], b["top"])
+        out["top"] = top
+        out["exp_mass"] = a["exp_mass"] * torch.exp(a["top"] - top) + b["exp_mass"] * torch.exp(b["top"] - top)
+    return out
 
 
 class DeepSets(nn.Module):
@@ -133,9 +170,17 @@ class DeepSets(nn.Module):
         self.rho = mlp([2 * hidden + 1, hidden, hidden, 2])
 
     def forward(self, points: torch.Tensor, flags: torch.Tensor, difficulty: torch.Tensor) -> torch.Tensor:
-        onehot = nn.functional.one_hot(flags, self.flags).float()
+        return self.finish(self.scatter(points, flags), difficulty)
+
+    def scatter(self, points: torch.Tensor, flags: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Sums over the points (as ``GEN.scatter``: those of disjoint sets ``combine``)."""
+        onehot = nn.functional.one_hot(flags, self.flags).to(points.dtype)
         f = self.phi(torch.cat([points / 0.05, onehot], -1))
-        pooled = torch.cat([f.mean(1), f.max(1).values], -1)
+        return {"pool_sum": f.sum(1), "pool_max": f.amax(1),
+                "count": torch.full(points.shape[:1], float(points.shape[1]), dtype=points.dtype, device=points.device)}
+
+    def finish(self, parts: dict[str, torch.Tensor], difficulty: torch.Tensor) -> torch.Tensor:
+        pooled = torch.cat([parts["pool_sum"] / parts["count"].unsqueeze(-1), parts["pool_max"]], -1)
         return self.rho(torch.cat([pooled, difficulty.unsqueeze(-1)], -1))
 
 

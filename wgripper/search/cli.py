@@ -13,7 +13,8 @@ log = logging.getLogger(__name__)
 def add_design_parser(sub) -> None:
     from ..cli_common import GRIPPER_HELP, HelpFormatter, add_device_argument
 
-    d = sub.add_parser("design", help="CMA-ES design run with the automated curriculum", formatter_class=HelpFormatter)
+    d = sub.add_parser("design", help="design run: CMA-ES with the automated curriculum, or the learned model",
+                       formatter_class=HelpFormatter)
     src = d.add_mutually_exclusive_group()
     src.add_argument("--dataset", default=None, help="built-in dataset (default: boxes, where flat fingers drop most "
                      "shakes; or the --config file's)")
@@ -45,6 +46,12 @@ def add_design_parser(sub) -> None:
     d.add_argument("--target-difficulty", type=float, default=None,
                    help="D: shake speed to design for [m/s] (default: 1.0, or the --config file's)")
     d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
+    d.add_argument("--method", default=None, choices=["cma", "gen", "es-gen"],
+                   help="cma: CMA-ES (with the curriculum unless --no-curriculum); gen: the learned model proposes "
+                   "fingers and the simulator checks a few (about 2,000 trials); es-gen: plain ES whose candidates "
+                   "the model screens, simulating 6 of each 16 (default: cma, or the --config file's)")
+    d.add_argument("--model", default=None, help="for --method gen / es-gen: a model folder from 'wgripper gen "
+                   "train', or a folder of them (an ensemble) (default: the shipped ensemble)")
     d.add_argument("--mirrored", action="store_true", help="both fingers share one field (25 design values, not 50)")
     d.add_argument("--placement", default=None, choices=["com", "extent"],
                    help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) "
@@ -112,9 +119,16 @@ def build_config(args: argparse.Namespace):
     cur = cfg.curriculum
     if args.target_difficulty is not None:
         cur = CurriculumConfig(**{**dataclasses.asdict(cur), "target": args.target_difficulty})
-    if args.no_curriculum:
+    if args.method is not None:
+        kw["method"] = args.method
+    method = kw.get("method", cfg.method)
+    if args.no_curriculum or method == "es-gen":  # es-gen is plain ES at D
         cur = dataclasses.replace(cur, enabled=False)
     kw["curriculum"] = cur
+    if args.model is not None:
+        if method == "cma":
+            raise ValueError("--model is for --method gen or es-gen")
+        kw["surrogate"] = dataclasses.replace(cfg.surrogate, model=args.model)
     return dataclasses.replace(cfg, **kw)
 
 
@@ -124,7 +138,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     from .design_run import run_design
 
     cfg = build_config(args)
-    bar = tqdm(total=cfg.search.generations, desc=f"design {cfg.dataset}", unit="gen", dynamic_ncols=True)
+    bar = tqdm(total=cfg.search.generations, desc=f"design {cfg.dataset}", unit="gen", dynamic_ncols=True,
+               disable=cfg.method == "gen")  # the model's search reports stages of its own
     stages: dict[str, tqdm] = {}
 
     def progress(gen: int, r: dict) -> None:
@@ -138,7 +153,7 @@ def cmd_design(args: argparse.Namespace) -> int:
             bar.close()  # the search is over; each step after it gets a bar of its own
             for other in stages.values():
                 other.close()
-            unit = "file set" if stage == "export" else "trial"
+            unit = "file set" if stage == "export" else "step" if stage.startswith("gen proposals") else "trial"
             stages[stage] = tqdm(total=total, desc=stage, unit=unit, dynamic_ncols=True)
         stages[stage].total = total
         stages[stage].n = done
@@ -162,7 +177,9 @@ def cmd_design(args: argparse.Namespace) -> int:
     if "robustness" in summary:
         print("robustness, the same held-out trials:")
         print("\n".join(format_robustness(summary["robustness"], m)))
-    print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s for {summary['generations']} generations)")
+    spent = (f"{summary['generations']} generations" if summary["generations"]
+             else f"the model's proposals and a {summary['simulated_trials']}-trial check")
+    print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s of search: {spent})")
     # A gain counts only if a reference engine shows it too (README, "Measured figures"): say how to check.
     print("before printing these fingers, replay the held-out trials in MuJoCo (the 'validate' extra): "
           f"python scripts/crosscheck_mujoco.py --run {args.out} --trials 8")

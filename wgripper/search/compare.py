@@ -12,8 +12,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-METHODS = ("es", "cl")
-"""Search methods in table order: plain CMA-ES and CMA-ES with the curriculum."""
+METHODS = ("es", "cl", "gen", "es-gen")
+"""Search methods in table order: plain CMA-ES, CMA-ES with the curriculum, the learned model's proposals
+with a small simulated check, and CMA-ES screened by the model (``search.surrogate``)."""
+SELECTABLE = ("es", "cl")
+"""The methods "selected" chooses between: both record their best design's score at D on every training
+object (``design_run.select_final``), so their training scores compare."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -83,17 +87,18 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
                 "gain_ci": [r["gain"]["score_ci"] for r in rs],
                 "gain_ci_excludes_zero": sum(r["gain"]["score_ci"][0] > 0 for r in rs),
                 "wall_s": spread([r["wall_s"] for r in rs]),
+                "simulated_trials": spread([r["simulated_trials"] for r in rs]),
             }
             if all("mujoco_gain" in r for r in rs):
                 row[method]["replay_gain"] = spread([r["replay_gain"]["score"] for r in rs])
                 row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
                 row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
                 row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
-        if len(by_method) == len(methods) > 1:
+        if all(m in by_method for m in SELECTABLE):
             picks = []
             for seed in seeds:
-                cand = [r for rs in by_method.values() for r in rs if r["seed"] == seed]
-                if len(cand) == len(methods):
+                cand = [r for m in SELECTABLE for r in by_method[m] if r["seed"] == seed]
+                if len(cand) == len(SELECTABLE):
                     picks.append(max(cand, key=lambda r: r["train_score"]))
             if picks:
                 row["selected"] = {"methods": [r["method"] for r in picks],
@@ -116,8 +121,8 @@ def markdown_table(table: dict, budget: str, seeds: list[int]) -> str:
              "The MuJoCo columns replay other held-out trials of the same test objects (the cross-check's seed): "
              "wgripper's gain on those trials stands beside MuJoCo's.", "",
              "| dataset | neutral | method | designed | gain (wgripper) | CI > 0 | replayed: wgripper "
-             "| replayed: MuJoCo | CI > 0 | wall s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| replayed: MuJoCo | CI > 0 | wall s | simulated trials |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, row in table.items():
         for method in [m for m in METHODS if m in row]:
             r = row[method]
@@ -127,12 +132,12 @@ def markdown_table(table: dict, budget: str, seeds: list[int]) -> str:
                       f"{r['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])}")
             lines.append(f"| {name} | {r['neutral']['mean']:.3f} | {method.upper()} | {r['designed']['mean']:.3f} "
                          f"| {_fmt(r['gain'])} | {r['gain_ci_excludes_zero']}/{len(r['seeds'])} | {mj[0]} | {mj[1]} "
-                         f"| {mj[2]} | {r['wall_s']['mean']:.0f} |")
+                         f"| {mj[2]} | {r['wall_s']['mean']:.0f} | {r['simulated_trials']['mean']:.0f} |")
         if "selected" in row:
             sel = row["selected"]
             mj = _fmt(sel["mujoco_gain"]) if "mujoco_gain" in sel else ""
             lines.append(f"| {name} | | selected ({'/'.join(m.upper() for m in sel['methods'])}) | "
-                         f"| {_fmt(sel['gain'])} | | | {mj} | | |")
+                         f"| {_fmt(sel['gain'])} | | | {mj} | | | |")
     lines.append("")
     return "\n".join(lines)
 

@@ -51,11 +51,15 @@ from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
 from ..stats import paired_gain, success_table
 from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
 from .curriculum import CurriculumConfig, CurriculumState, update
+from .surrogate import SurrogateConfig
 
 log = logging.getLogger(__name__)
 
 CHECKPOINT = "checkpoint.pkl"
 CONFIG = "config.toml"
+METHODS = ("cma", "gen", "es-gen")
+"""How a run searches: CMA-ES (with the curriculum unless it is off), the learned model alone
+(``surrogate.py``), or CMA-ES whose candidates the model screens."""
 EXECUTION_FIELDS = ("workers", "executor", "ray_address")
 """Config fields that say how a run executes, not what it computes: a resumed run may change them."""
 GENERATIONS = "generations.jsonl"
@@ -153,11 +157,20 @@ class DesignRunConfig:
     """Ray cluster to join ('auto' = the one this node belongs to); empty starts a local one."""
     device: str = "cpu"
     """Warp device the trials run on: 'cpu', 'cuda' or 'cuda:N'."""
+    method: str = "cma"
+    """'cma' (CMA-ES; 'es' or 'cl' by the curriculum), 'gen' (the learned model proposes, the simulator
+    checks a few: ``surrogate.py``) or 'es-gen' (CMA-ES whose candidates the model screens; plain ES at D)."""
     search: SearchConfig = field(default_factory=lambda: BUDGETS["default"])
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
+    surrogate: SurrogateConfig = field(default_factory=SurrogateConfig)
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.method == "es-gen" and self.curriculum.enabled:
+            raise ValueError("method 'es-gen' is plain ES at d = D: set curriculum.enabled = false "
+                             "(the CLI's --method es-gen does)")
         if self.preset not in ("design", "bench"):
             raise ValueError(f"preset must be 'design' or 'bench', got {self.preset!r}")
         get_gripper(self.gripper)  # an unknown gripper fails here, naming the choices
@@ -195,6 +208,12 @@ class DesignRunConfig:
     def design_space(self) -> DesignSpace:
         """The space the run searches (``search.mirrored``)."""
         return DesignSpace(mirrored=self.search.mirrored)
+
+    def method_name(self) -> str:
+        """The method's name in summaries and tables: 'es', 'cl', 'gen' or 'es-gen'."""
+        if self.method == "cma":
+            return "cl" if self.curriculum.enabled else "es"
+        return self.method
 
     def to_toml(self) -> str:
         """The config as a run directory holds it: its fields, the protocol version and the design space."""
@@ -255,6 +274,8 @@ class RunState:
     incumbent: np.ndarray
     incumbent_score: float
     history: list = field(default_factory=list)
+    surrogate: dict | None = None
+    """es-gen: the model's adapted weights ("weights") and the run's recent trials it fits ("rows")."""
 
 
 def run_objects(cfg: DesignRunConfig):
@@ -309,10 +330,16 @@ def run_design(
     in files), so a caller can show their progress too.
     stop_after: stop after this many generations of this call (a test hook for interrupted runs).
     """
+    started = time.perf_counter()
     out = Path(out)
     space = cfg.design_space()
     train, test = run_objects(cfg)  # validates the dataset before any simulation
     preset = cfg.protocol()
+    if cfg.method == "gen":
+        from .gen_design import run_gen_design
+
+        return run_gen_design(cfg, out, train, test, preset, space, resume=resume, finish_fn=finish_fn,
+                              evaluate=evaluate, started=started)
     ckpt = out / CHECKPOINT
     if resume:
         if not ckpt.is_file():
@@ -338,6 +365,7 @@ def run_design(
         atomic_write_text(out / CONFIG, cfg.to_toml())
         state = _new_state(cfg, space)
 
+    surrogate = _run_surrogate(cfg, state, train, preset, space) if cfg.method == "es-gen" else None
     executor = make_executor(train.objects, preset, cfg.workers, device=cfg.device, kind=cfg.executor,
                              address=cfg.ray_address)
     done_this_call = 0
@@ -348,7 +376,7 @@ def run_design(
                 break
             # Work on a copy: an interruption mid-generation leaves the last consistent state intact.
             work = copy.deepcopy(state)
-            record, trial_log = _generation(cfg, work, executor, train, space)
+            record, trial_log = _generation(cfg, work, executor, train, space, surrogate)
             write_trial_log(out / "trials" / f"gen_{work.generation:04d}.npz", trial_log)
             state = work
             with open(out / GENERATIONS, "a") as f:
@@ -381,20 +409,35 @@ def run_design(
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"),
                 score_at={"difficulty": cfg.curriculum.target, "objects": "every training object"})
-    summary = final_evaluation(cfg, state, test, preset, space, progress=stage("held-out evaluation"),
-                               held_out=held_out_kind(train, test))
+    search = {"generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
+              "simulated_trials": int(sum(r["trials"] for r in state.history))}
+    if cfg.method == "es-gen":
+        search["screened_out"] = int(sum(r.get("screened_out", 0) for r in state.history))
+    return judge_and_export(cfg, out, state.incumbent, train, test, preset, space, search, finish_fn)
+
+
+def judge_and_export(cfg: DesignRunConfig, out: Path, u: np.ndarray, train, test, preset: Preset,
+                     space: DesignSpace, search: dict, finish_fn=None) -> dict:
+    """The end of every design run: design u against neutral on the held-out trials, the robustness
+    check, the exported fingers, and summary.json (with ``search``: what the search cost)."""
+    def stage(name: str) -> Callable[[int, int], None] | None:
+        return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
+
+    summary = heldout_comparison(cfg, u, test, preset, space, cfg.evaluation.trials_per_object,
+                                 cfg.seed + cfg.evaluation.seed_offset, progress=stage("held-out evaluation"),
+                                 held_out=held_out_kind(train, test))
+    summary.update(search)
     if cfg.evaluation.robustness:
         from .robustness import robustness
 
         summary["robustness"] = robustness(
-            state.incumbent, test, preset, space, summary["trials_per_object"], summary["difficulty"],
+            u, test, preset, space, summary["trials_per_object"], summary["difficulty"],
             summary["seed"], workers=cfg.workers, device=cfg.device, executor=cfg.executor,
             address=cfg.ray_address, method=summary["method"], progress=stage("robustness"))
     export_progress = stage("export")
     if export_progress:
         export_progress(0, 1)
-    summary["fingers"] = export_run_fingers(state.incumbent, space, out / "fingers",
-                                            mount=get_gripper(cfg.gripper).mount)
+    summary["fingers"] = export_run_fingers(u, space, out / "fingers", mount=get_gripper(cfg.gripper).mount)
     if export_progress:
         export_progress(1, 1)
     summary["gripper"] = get_gripper(cfg.gripper).describe()
@@ -414,7 +457,35 @@ def export_run_fingers(u: np.ndarray, space: DesignSpace, out: Path, mount: str 
     return {"folder": str(out), "mount": mount, "checks_pass": bool(report["pass"])}
 
 
-def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: DesignSpace) -> tuple[dict, dict]:
+def _run_surrogate(cfg: DesignRunConfig, state: RunState, train, preset: Preset, space: DesignSpace):
+    """es-gen: the screening model on clouds of the training objects, with the run's adapted weights."""
+    from .surrogate import Surrogate, load_ensemble, training_clouds
+
+    models, _ = load_ensemble(cfg.surrogate.model, cfg.device if cfg.device.startswith("cuda") else "cpu")
+    clouds, _ = training_clouds(train, cfg.surrogate, preset, cfg.curriculum.target, cfg.seed + 41)
+    surrogate = Surrogate(models, clouds, cfg.curriculum.target, space, penalty=cfg.surrogate.penalty)
+    if state.surrogate and state.surrogate.get("weights"):
+        surrogate.load_state(state.surrogate["weights"])
+    return surrogate
+
+
+ADAPT_ROWS = 2048
+"""es-gen: the most recent simulated trials kept for fitting the model."""
+
+
+def _screen(cfg: DesignRunConfig, surrogate, pop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(members to simulate, members screened out): es-gen simulates the model's ``keep`` best and
+    returns the rest in the model's order; without a model every member is simulated."""
+    if surrogate is None:
+        return np.arange(len(pop)), np.arange(0)
+    score, _ = surrogate.score(pop)
+    ranking = np.argsort(-score, kind="stable")
+    keep = min(cfg.surrogate.keep, len(pop))
+    return ranking[:keep], ranking[keep:]
+
+
+def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: DesignSpace,
+                surrogate=None) -> tuple[dict, dict]:
     t0 = time.perf_counter()
     np.random.set_state(state.np_random_state)
     es = state.es
@@ -427,11 +498,25 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
     objs = tuple(sorted(int(i) for i in rng.choice(n_train, size=k, replace=False)))
     d = state.curriculum.d
     mean = np.clip(np.asarray(es.mean), 0.0, 1.0)
-    designs = np.concatenate([pop, mean[None], state.incumbent[None]])
+    chosen, rest = _screen(cfg, surrogate, pop)
+    designs = np.concatenate([pop[chosen], mean[None], state.incumbent[None]])
     res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed, space))
     scores = res.score.mean(axis=(1, 2))
     pop_scores, mean_score, inc_score = scores[:-2], float(scores[-2]), float(scores[-1])
-    es.tell(pop.tolist(), (-pop_scores).tolist())
+    fitness = np.empty(len(pop))
+    fitness[chosen] = pop_scores
+    # Screened out: below every simulated member, in the model's order (CMA-ES uses only the ranks).
+    fitness[rest] = pop_scores.min() - 1e-3 * (1 + np.arange(len(rest)))
+    es.tell(pop.tolist(), (-fitness).tolist())
+    adapt = None
+    if surrogate is not None:
+        state.surrogate = state.surrogate or {}
+        state.surrogate["rows"] = _merge_rows(state.surrogate.get("rows"), designs, space, [train.objects[i] for i in objs], res)
+        every = cfg.surrogate.adapt_every
+        if every and (state.generation + 1) % every == 0:
+            adapt = surrogate.adapt(state.surrogate["rows"], cfg.surrogate.adapt_steps, cfg.surrogate.adapt_lr,
+                                    seed=gseed)
+            state.surrogate["weights"] = surrogate.state()
     # The mean replaces the incumbent only if it beats it on the very same trials.
     if mean_score > inc_score:
         state.incumbent, state.incumbent_score = mean.copy(), mean_score
@@ -450,7 +535,15 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
         "grasp_mean": float(res.grasp[:-2].mean()), "shake_mean": float(res.shake[:-2].mean()),
         "sigma": float(es.sigma), "nonfinite": int(res.nonfinite.sum()),
         "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
+        **({"screened_out": int(len(pop) - len(chosen))} if surrogate is not None else {}),
+        **({"adapt": adapt} if adapt is not None else {}),
     }, trial_log
+
+
+def _merge_rows(old: dict | None, designs: np.ndarray, space: DesignSpace, objects: list, res) -> dict:
+    from .surrogate import merge_rows, trial_rows
+
+    return merge_rows(old, trial_rows(designs, space, objects, res, np.ones(len(designs), bool)), ADAPT_ROWS)
 
 
 def trial_columns(designs: np.ndarray, object_names: list[str], res) -> dict:
@@ -518,20 +611,6 @@ def select_final(cfg: DesignRunConfig, state: RunState, train, preset: Preset, s
     return state
 
 
-def final_evaluation(cfg: DesignRunConfig, state: RunState, test, preset: Preset, space: DesignSpace,
-                     progress: Callable[[int, int], None] | None = None, held_out: str | None = None) -> dict:
-    """Neutral vs designed fingers on held-out trials: test objects (or, for a small folder, the same
-    parts: ``held_out``), new seeds, d = D."""
-    summary = heldout_comparison(cfg, state.incumbent, test, preset, space,
-                                 cfg.evaluation.trials_per_object, cfg.seed + cfg.evaluation.seed_offset,
-                                 progress=progress, held_out=held_out)
-    summary.update({
-        "generations": state.generation, "wall_s": float(sum(r["wall_s"] for r in state.history)),
-        "simulated_trials": int(sum(r["trials"] for r in state.history)),
-    })
-    return summary
-
-
 def _executor(cfg: DesignRunConfig, objects, preset: Preset):
     return make_executor(objects.objects, preset, cfg.workers, device=cfg.device, kind=cfg.executor,
                          address=cfg.ray_address)
@@ -555,7 +634,7 @@ def heldout_comparison(cfg: DesignRunConfig, u: np.ndarray, test, preset: Preset
     with _executor(cfg, test, preset) as ex:
         req = BatchRequest(designs, tuple(range(len(test))), trials_per_object, D, seed, space)
         res = evaluate_with_progress(ex, req, progress)
-    method = "cl" if cfg.curriculum.enabled else "es"
+    method = cfg.method_name()
     return {
         "dataset": cfg.dataset, "method": method, "difficulty": D, "seed": seed,
         **({"held_out": held_out} if held_out is not None else {}),
