@@ -48,7 +48,7 @@ def add_design_parser(sub) -> None:
     d.add_argument("--no-curriculum", action="store_true", help="plain ES at fixed d = D (the paper's ablation)")
     d.add_argument("--method", default=None, choices=["cma", "gen", "es-gen"],
                    help="cma: CMA-ES (with the curriculum unless --no-curriculum); gen: the learned model proposes "
-                   "fingers and the simulator checks a few (about 2,000 trials); es-gen: plain ES whose candidates "
+                   "fingers and the simulator checks a few (at most 1,800 trials); es-gen: plain ES whose candidates "
                    "the model screens, simulating 6 of each 16 (default: cma, or the --config file's)")
     d.add_argument("--model", default=None, help="for --method gen / es-gen: a model folder from 'wgripper gen "
                    "train', or a folder of them (an ensemble) (default: the shipped ensemble)")
