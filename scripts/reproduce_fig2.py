@@ -54,8 +54,9 @@ def main(argv=None) -> int:
     from wgripper.objects.datasets import BUILTIN
     from wgripper.search.compare import METHODS, aggregate, markdown_table, run_row
     from wgripper.search.curriculum import CurriculumConfig
-    from wgripper.search.surrogate import SurrogateConfig
-    from wgripper.search.design_run import BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, reevaluate, run_design
+    from wgripper.search.design_run import (
+        BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, SurrogateConfig, reevaluate, run_design,
+    )
     from wgripper.cli_common import stage_bars
     from wgripper.util import quiet_warp, write_json
 

@@ -11,10 +11,8 @@ from wgripper.config import PROTOCOL_VERSION
 from wgripper.gripper.design import DesignSpace
 from wgripper.learn.gen import GEN, DeepSets, combine
 from wgripper.learn.train import TrainConfig, build_model, save_model
-from wgripper.search.design_run import BUDGETS, DesignRunConfig, EvalConfig, run_design
-from wgripper.search.surrogate import (
-    SHIPPED_MODEL, Surrogate, SurrogateConfig, load_ensemble, member_dirs, starts_around,
-)
+from wgripper.search.design_run import BUDGETS, DesignRunConfig, EvalConfig, SurrogateConfig, run_design
+from wgripper.search.surrogate import SHIPPED_MODEL, Surrogate, load_ensemble, member_dirs, starts_around
 
 SMALL = SurrogateConfig(objects=2, poses=1, starts=4, steps=3, check=2, check_trials=40, keep=2, adapt_every=1,
                         adapt_steps=2)

@@ -30,10 +30,12 @@ import copy
 import hashlib
 import json
 import logging
+import math
 import pickle
 import time
 from dataclasses import dataclass, field, fields
 from dataclasses import replace as dataclass_replace
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -51,7 +53,6 @@ from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
 from ..stats import paired_gain, success_table
 from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
 from .curriculum import CurriculumConfig, CurriculumState, update
-from .surrogate import SurrogateConfig
 
 log = logging.getLogger(__name__)
 
@@ -117,6 +118,60 @@ class EvalConfig:
         check_positive_int("eval.trials_per_object", self.trials_per_object)
         if not isinstance(self.robustness, bool):
             raise ValueError(f"eval.robustness must be true or false, got {self.robustness!r}")
+
+
+@dataclass(frozen=True)
+class SurrogateConfig:
+    """How ``--method gen`` and ``--method es-gen`` use the model (``surrogate.py``; config.toml table
+    ``surrogate``). Here, not there, so that a run's config imports no torch."""
+
+    model: str = ""
+    """Model folder, or a folder of model folders (an ensemble); empty: the shipped ensemble."""
+    penalty: float = 1.0
+    """Score = mean prediction - penalty x the ensemble's spread (standard deviation over members)."""
+    objects: int = 16
+    """Training objects whose clouds the model scores designs on (drawn with the run seed)."""
+    poses: int = 2
+    """Poses (clouds) per such object."""
+    starts: int = 16
+    """gen: designs climbing the prediction at once (neutral and perturbations of it)."""
+    steps: int = 40
+    """gen: gradient steps (Adam)."""
+    lr: float = 0.02
+    """gen: Adam step size in the normalised design space."""
+    start_sigma: float = 0.15
+    """gen: spread of the starts around neutral."""
+    radius: float = 0.25
+    """gen: trust region, the largest change of any design value from its start."""
+    check: int = 4
+    """gen: best predictions checked in the simulator (besides neutral)."""
+    check_trials: int = 1800
+    """gen: simulated trials of the checks, at most, all rounds together."""
+    rounds: int = 2
+    """gen: propose-and-check rounds; after each but the last the model is fitted to the check's trials
+    (``adapt_steps``, ``adapt_lr``) before it proposes again."""
+    keep: int = 6
+    """es-gen: population members simulated each generation (the model's best)."""
+    adapt_every: int = 10
+    """es-gen: generations between fits of the model to the run's own trials (0: never)."""
+    adapt_steps: int = 20
+    """Adam steps per fit of the model to simulated trials (gen: between rounds; es-gen: every adapt_every)."""
+    adapt_lr: float = 1e-3
+    """Learning rate of those fits."""
+
+    def __post_init__(self) -> None:
+        for name in ("objects", "poses", "starts", "steps", "check", "check_trials", "rounds", "keep", "adapt_steps"):
+            check_positive_int(f"surrogate.{name}", getattr(self, name))
+        if not isinstance(self.adapt_every, int) or self.adapt_every < 0:
+            raise ValueError(f"surrogate.adapt_every must be an integer >= 0, got {self.adapt_every!r}")
+        for name in ("penalty", "lr", "start_sigma", "radius", "adapt_lr"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"surrogate.{name} must be a finite number >= 0, got {v!r}")
+        if not 0 < self.radius <= 1:
+            raise ValueError(f"surrogate.radius must be in (0, 1], got {self.radius!r}")
+        if not isinstance(self.model, str):
+            raise ValueError(f"surrogate.model must be a folder path (or empty for the shipped model), got {self.model!r}")
 
 
 @dataclass(frozen=True)
@@ -402,10 +457,7 @@ def run_design(
     if state.generation < cfg.search.generations or not evaluate:
         return {"generations_done": state.generation, "finished": False}
 
-    def stage(name: str) -> Callable[[int, int], None] | None:
-        return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
-
-    state = select_final(cfg, state, train, preset, space, progress=stage("final selection"))
+    state = select_final(cfg, state, train, preset, space, progress=stage_progress(finish_fn, "final selection"))
     save_design(out / BEST_DESIGN, state.incumbent, space, generation=state.generation,
                 score=state.incumbent_score, selected=state.history[-1].get("selected", "incumbent"),
                 score_at={"difficulty": cfg.curriculum.target, "objects": "every training object"})
@@ -420,9 +472,7 @@ def judge_and_export(cfg: DesignRunConfig, out: Path, u: np.ndarray, train, test
                      space: DesignSpace, search: dict, finish_fn=None) -> dict:
     """The end of every design run: design u against neutral on the held-out trials, the robustness
     check, the exported fingers, and summary.json (with ``search``: what the search cost)."""
-    def stage(name: str) -> Callable[[int, int], None] | None:
-        return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
-
+    stage = partial(stage_progress, finish_fn)
     summary = heldout_comparison(cfg, u, test, preset, space, cfg.evaluation.trials_per_object,
                                  cfg.seed + cfg.evaluation.seed_offset, progress=stage("held-out evaluation"),
                                  held_out=held_out_kind(train, test))
@@ -446,6 +496,11 @@ def judge_and_export(cfg: DesignRunConfig, out: Path, u: np.ndarray, train, test
     return summary
 
 
+def stage_progress(finish_fn: Callable[[str, int, int], None] | None, name: str) -> Callable[[int, int], None] | None:
+    """progress(done, total) of stage ``name`` for a run's ``finish_fn(stage, done, total)``; None without one."""
+    return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
+
+
 def export_run_fingers(u: np.ndarray, space: DesignSpace, out: Path, mount: str = "generic-plate") -> dict:
     """The best design as printable meshes beside the run, with ``mount`` (the run's gripper's); checks
     reported, never fatal here."""
@@ -461,7 +516,7 @@ def _run_surrogate(cfg: DesignRunConfig, state: RunState, train, preset: Preset,
     """es-gen: the screening model on clouds of the training objects, with the run's adapted weights."""
     from .surrogate import Surrogate, load_ensemble, training_clouds
 
-    models, _ = load_ensemble(cfg.surrogate.model, cfg.device if cfg.device.startswith("cuda") else "cpu")
+    models, _ = load_ensemble(cfg.surrogate.model, cfg.device)
     clouds, _ = training_clouds(train, cfg.surrogate, preset, cfg.curriculum.target, cfg.seed + 41)
     surrogate = Surrogate(models, clouds, cfg.curriculum.target, space, penalty=cfg.surrogate.penalty)
     if state.surrogate and state.surrogate.get("weights"):
@@ -543,7 +598,7 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
 def _merge_rows(old: dict | None, designs: np.ndarray, space: DesignSpace, objects: list, res) -> dict:
     from .surrogate import merge_rows, trial_rows
 
-    return merge_rows(old, trial_rows(designs, space, objects, res, np.ones(len(designs), bool)), ADAPT_ROWS)
+    return merge_rows(old, trial_rows(designs, space, objects, res), ADAPT_ROWS)
 
 
 def trial_columns(designs: np.ndarray, object_names: list[str], res) -> dict:

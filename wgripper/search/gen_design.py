@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import logging
 import time
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -50,7 +51,7 @@ def run_gen_design(cfg, out: Path, train, test, preset, space, *, resume: bool =
                    started: float | None = None) -> dict:
     """The gen method's run (module docstring). ``started``: when the run began (``time.perf_counter``),
     so that the recorded wall time includes preparing the objects."""
-    from .design_run import CONFIG, SUMMARY, _executor, generation_seed, judge_and_export
+    from .design_run import CONFIG, SUMMARY, _executor, generation_seed, judge_and_export, stage_progress
 
     out = Path(out)
     if (out / SUMMARY).is_file():
@@ -62,14 +63,12 @@ def run_gen_design(cfg, out: Path, train, test, preset, space, *, resume: bool =
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / CONFIG, cfg.to_toml())
 
-    def stage(name: str):
-        return None if finish_fn is None else (lambda done, total: finish_fn(name, done, total))
-
+    stage = partial(stage_progress, finish_fn)
     sc = cfg.surrogate
     D = cfg.curriculum.target
     t0 = time.perf_counter()
     t_objects = t0 - started if started is not None else 0.0
-    models, names = load_ensemble(sc.model, cfg.device if cfg.device.startswith("cuda") else "cpu")
+    models, names = load_ensemble(sc.model, cfg.device)
     clouds, cloud_objects = training_clouds(train, sc, preset, D, cfg.seed + 41)
     surrogate = Surrogate(models, clouds, D, space, penalty=sc.penalty)
     timings = {"objects": t_objects, "model_and_clouds": time.perf_counter() - t0, "ascent": 0.0, "check": 0.0,
@@ -111,8 +110,7 @@ def run_gen_design(cfg, out: Path, train, test, preset, space, *, resume: bool =
                            "final_mean_prediction": mean_pred.tolist()})
             if r + 1 < sc.rounds:  # the check's trials teach the model about these objects
                 t = time.perf_counter()
-                rows = merge_rows(rows, trial_rows(batch, space, [train.objects[i] for i in objs], res,
-                                                   np.ones(len(batch), bool)), 10**6)
+                rows = merge_rows(rows, trial_rows(batch, space, [train.objects[i] for i in objs], res))
                 rounds[-1]["adapt"] = surrogate.adapt(rows, sc.adapt_steps, sc.adapt_lr, seed=cfg.seed + r)
                 timings["adapt"] += time.perf_counter() - t
     sims = np.array([c["simulated"] for c in checked])

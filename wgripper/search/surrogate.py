@@ -24,80 +24,21 @@ one backward pass gives every start's gradient.
 from __future__ import annotations
 
 import logging
-import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from .. import assets as _assets
 from .. import provenance
-from ..config import check_positive_int
 from ..gripper.design import DesignSpace
 from ..learn.gen import combine
 from ..learn.points import FLAG_OBJECT, finger_cloud, finger_flags, object_cloud, pad_samples
 
 log = logging.getLogger(__name__)
 
-SHIPPED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "gen"
-"""The shipped ensemble (package data): one folder per member."""
-if not SHIPPED_MODEL.is_dir():  # an editable install maps wgripper.assets to the repository's assets/
-    from .. import assets as _assets
-
-    SHIPPED_MODEL = Path(_assets.__file__).resolve().parent / "gen"
-
-
-@dataclass(frozen=True)
-class SurrogateConfig:
-    """How ``--method gen`` and ``--method es-gen`` use the model (config.toml table ``surrogate``)."""
-
-    model: str = ""
-    """Model folder, or a folder of model folders (an ensemble); empty: the shipped ensemble."""
-    penalty: float = 1.0
-    """Score = mean prediction - penalty x the ensemble's spread (standard deviation over members)."""
-    objects: int = 16
-    """Training objects whose clouds the model scores designs on (drawn with the run seed)."""
-    poses: int = 2
-    """Poses (clouds) per such object."""
-    starts: int = 16
-    """gen: designs climbing the prediction at once (neutral and perturbations of it)."""
-    steps: int = 40
-    """gen: gradient steps (Adam)."""
-    lr: float = 0.02
-    """gen: Adam step size in the normalised design space."""
-    start_sigma: float = 0.15
-    """gen: spread of the starts around neutral."""
-    radius: float = 0.25
-    """gen: trust region, the largest change of any design value from its start."""
-    check: int = 4
-    """gen: best predictions checked in the simulator (besides neutral)."""
-    check_trials: int = 1800
-    """gen: simulated trials of the checks, at most, all rounds together."""
-    rounds: int = 2
-    """gen: propose-and-check rounds; after each but the last the model is fitted to the check's trials
-    (``adapt_steps``, ``adapt_lr``) before it proposes again."""
-    keep: int = 6
-    """es-gen: population members simulated each generation (the model's best)."""
-    adapt_every: int = 10
-    """es-gen: generations between fits of the model to the run's own trials (0: never)."""
-    adapt_steps: int = 20
-    """Adam steps per fit of the model to simulated trials (gen: between rounds; es-gen: every adapt_every)."""
-    adapt_lr: float = 1e-3
-    """Learning rate of those fits."""
-
-    def __post_init__(self) -> None:
-        for name in ("objects", "poses", "starts", "steps", "check", "check_trials", "rounds", "keep", "adapt_steps"):
-            check_positive_int(f"surrogate.{name}", getattr(self, name))
-        if not isinstance(self.adapt_every, int) or self.adapt_every < 0:
-            raise ValueError(f"surrogate.adapt_every must be an integer >= 0, got {self.adapt_every!r}")
-        for name in ("penalty", "lr", "start_sigma", "radius", "adapt_lr"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"surrogate.{name} must be a finite number >= 0, got {v!r}")
-        if not 0 < self.radius <= 1:
-            raise ValueError(f"surrogate.radius must be in (0, 1], got {self.radius!r}")
-        if not isinstance(self.model, str):
-            raise ValueError(f"surrogate.model must be a folder path (or empty for the shipped model), got {self.model!r}")
+SHIPPED_MODEL = Path(_assets.__file__).resolve().parent / "gen"
+"""The shipped ensemble (package data of ``wgripper.assets``, the repository's assets/): one folder per member."""
 
 
 def member_dirs(spec: str | Path) -> list[Path]:
@@ -131,9 +72,9 @@ def load_ensemble(spec: str | Path, device: str = "cpu") -> tuple[list, list[str
     return models, names
 
 
-def training_clouds(train, cfg: SurrogateConfig, preset, difficulty: float, seed: int) -> tuple[np.ndarray, list[int]]:
-    """Object clouds [objects x poses, M, 3] of a subset of the training objects in protocol poses, and
-    the objects' indices."""
+def training_clouds(train, cfg, preset, difficulty: float, seed: int) -> tuple[np.ndarray, list[int]]:
+    """Object clouds [objects x poses, M, 3] of ``cfg.objects`` training objects in ``cfg.poses`` protocol
+    poses each (``cfg``: a ``design_run.SurrogateConfig``), and the objects' indices."""
     from ..sim.scenario import make_scenario
 
     rng = np.random.default_rng(seed)
@@ -268,14 +209,14 @@ def starts_around(neutral: np.ndarray, count: int, sigma: float, seed: int) -> n
     return np.concatenate([neutral[None], pert])
 
 
-def trial_rows(designs: np.ndarray, space: DesignSpace, objects: list, res, simulated: np.ndarray) -> dict:
-    """GEN dataset columns of a batch's simulated trials (designs [D, n], objects of the request's order),
-    for ``Surrogate.adapt``; ``simulated``: which designs' rows to take."""
+def trial_rows(designs: np.ndarray, space: DesignSpace, objects: list, res) -> dict:
+    """GEN dataset columns of every trial of a simulated batch (designs [D, n], objects in the request's
+    order), for ``Surrogate.adapt``."""
     D, O, T = res.layout.shape
     clouds = {(o, t): object_cloud(objects[o], res.scenario, o, t, 128, seed=o) for o in range(O) for t in range(T)}
     cols: dict[str, list] = {k: [] for k in ("design", "object_points", "difficulty", "grasp", "shake")}
     two = space.expand(designs)
-    for j in np.nonzero(simulated)[0]:
+    for j in range(D):
         for o in range(O):
             for t in range(T):
                 cols["design"].append(two[j].astype(np.float32))
@@ -288,12 +229,11 @@ def trial_rows(designs: np.ndarray, space: DesignSpace, objects: list, res, simu
     return out
 
 
-def merge_rows(a: dict | None, b: dict, limit: int) -> dict:
-    """Rows of a then b, keeping the last ``limit``."""
-    if a is None:
-        return {k: v[-limit:] for k, v in b.items()}
-    return {k: np.concatenate([a[k], b[k]])[-limit:] for k in b}
+def merge_rows(a: dict | None, b: dict, limit: int | None = None) -> dict:
+    """Rows of a then b, keeping the last ``limit`` (all of them without one)."""
+    rows = b if a is None else {k: np.concatenate([a[k], b[k]]) for k in b}
+    return rows if limit is None else {k: v[-limit:] for k, v in rows.items()}
 
 
-__all__ = ["SHIPPED_MODEL", "Surrogate", "SurrogateConfig", "load_ensemble", "member_dirs", "starts_around",
+__all__ = ["SHIPPED_MODEL", "Surrogate", "load_ensemble", "member_dirs", "starts_around",
            "training_clouds", "trial_rows"]
