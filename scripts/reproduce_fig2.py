@@ -7,6 +7,9 @@ candidates the model screens); gen and es-gen use the shipped model unless --mod
 
     python scripts/reproduce_fig2.py --datasets boxes,adversarial --methods es,gen,es-gen --mujoco --out runs/fig2h
 
+es-6 is es-gen's control: plain ES that simulates 6 candidates a generation, as many as es-gen keeps of its
+16, with no model, so both spend the same simulated trials (20,480 at budget default).
+
 --datasets takes built-in names and folders of meshes (``scripts/random_urdfs.py`` makes one from outside
 the families):
 
@@ -64,7 +67,8 @@ def main(argv=None) -> int:
     p.add_argument("--budget", default="default", choices=sorted(BUDGETS))
     p.add_argument("--out", default="runs/fig2")
     p.add_argument("--datasets", default=",".join(BUILTIN))
-    p.add_argument("--methods", default="es,cl", help="comma-separated: es, cl, gen, es-gen (default: %(default)s)")
+    p.add_argument("--methods", default="es,cl",
+                   help="comma-separated: es, cl, gen, es-gen, es-6 (default: %(default)s)")
     p.add_argument("--model", default="", help="the model of gen and es-gen (default: the shipped ensemble)")
     p.add_argument("--seeds", type=_seeds, default=[0, 1, 2], help="search seeds (default: 0,1,2)")
     p.add_argument("--workers", type=int, default=2)
@@ -84,8 +88,11 @@ def main(argv=None) -> int:
     for name in [d for d in args.datasets.split(",") if d]:
         for method in methods:
             for seed in args.seeds:
-                cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=BUDGETS[args.budget],
-                                      method={"es": "cma", "cl": "cma"}.get(method, method),
+                budget = BUDGETS[args.budget]
+                if method == "es-6":  # es-gen's control: its simulated candidates a generation, no model
+                    budget = dataclasses.replace(budget, popsize=SurrogateConfig().keep)
+                cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=budget,
+                                      method={"es": "cma", "cl": "cma", "es-6": "cma"}.get(method, method),
                                       curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"),
                                       surrogate=SurrogateConfig(model=args.model))
                 run = out / f"{Path(name).name}-{method}-s{seed}"  # a folder of meshes by its own name
@@ -134,7 +141,8 @@ def _plot(table: dict, path: Path) -> None:
     colours = {("es", "gain"): "tab:blue", ("es", "mujoco_gain"): "lightsteelblue",
                ("cl", "gain"): "tab:orange", ("cl", "mujoco_gain"): "navajowhite",
                ("gen", "gain"): "tab:green", ("gen", "mujoco_gain"): "palegreen",
-               ("es-gen", "gain"): "tab:purple", ("es-gen", "mujoco_gain"): "thistle"}
+               ("es-gen", "gain"): "tab:purple", ("es-gen", "mujoco_gain"): "thistle",
+               ("es-6", "gain"): "tab:gray", ("es-6", "mujoco_gain"): "lightgray"}
     for k, (m, e) in enumerate(series):
         s = [table[n].get(m, {}).get(e) for n in names]
         mean = np.array([v["mean"] if v else np.nan for v in s])

@@ -99,3 +99,24 @@ def test_unknown_dataset_is_refused(tmp_path):
         load_dataset("spaceships")
     with pytest.raises(ValueError, match="no mesh files"):
         load_dataset(str(tmp_path))
+
+
+def test_folder_prepared_over_processes_matches_one_process(tmp_path, monkeypatch, caplog):
+    """Worker processes prepare the same objects, in file order, and broken files are still skipped."""
+    import wgripper.objects.datasets as datasets
+
+    for i in range(3):
+        trimesh.creation.box((0.04 + 0.01 * i, 0.05, 0.06)).export(tmp_path / f"box{i}.stl")
+    trimesh.creation.icosphere(radius=0.03).export(tmp_path / "d_ball.ply")
+    (tmp_path / "c_broken.obj").write_text("v 0 0 0\n")
+    one = load_folder(tmp_path)
+    monkeypatch.setattr(datasets, "PARALLEL_FROM", 2)
+    with caplog.at_level(logging.WARNING):
+        two = load_folder(tmp_path, workers=2)
+    assert "c_broken.obj" in caplog.text
+    assert [o.name for o in two.objects] == [o.name for o in one.objects] == ["box0", "box1", "box2", "d_ball"]
+    for a, b in zip(one.objects, two.objects):
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+        np.testing.assert_array_equal(a.points, b.points)
+        np.testing.assert_array_equal(a.poses, b.poses)
+        assert a.mass == b.mass

@@ -109,6 +109,27 @@ def test_flat_fingers_hold_a_cube_at_the_design_preset(cube):
     assert res.geometries[0].representation == "hull"
 
 
+def test_recorded_trajectory_and_grasp_contacts(cube):
+    """record_every: the trajectory ends where the trial does, and the contacts of a cube held between flat
+    fingers are counted per finger: MuJoCo's multi-contact gives an edge of the overlap, 2 points about the
+    pad's 4 cm apart up the pad (z) and none across it (y)."""
+    preset = get_preset("design")
+    sc = make_scenario(cube, 2, preset.trial, 0.0, seed=0)
+    plain = mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), preset)
+    res = mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), preset, record_every=10)
+    np.testing.assert_array_equal(res.grasp, plain.grasp)
+    tr = res.info["trajectory"]
+    assert tr["body_q"].shape == (len(tr["time"]), 1, 2, 7) and tr["hand"].shape == (len(tr["time"]), 1, 2, 3)
+    np.testing.assert_allclose(tr["body_q"][-1, ..., :3], res.final_position, atol=1e-9)
+    np.testing.assert_allclose(tr["hand"][-1], res.final_palm, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(tr["body_q"][..., 3:], axis=-1), 1.0, atol=1e-6)
+    con = res.info["grasp_contacts"]
+    assert (con["count"] >= 2).all(), con["count"]
+    assert ((con["extent"][..., 1] > 0.03) & (con["extent"][..., 1] < 0.06)).all(), con["extent"]
+    with pytest.raises(ValueError, match="record_every"):
+        mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), preset, record_every=-1)
+
+
 def _facing_bumps():
     control = np.zeros((2, 5, 5))
     control[:, 1:4, 1:4] = H_MAX

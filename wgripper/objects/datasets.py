@@ -258,8 +258,10 @@ def load_dataset(
     surface_points: int = 128,
     density: float = 500.0,
     mass_range: tuple[float, float] = (0.05, 0.5),
+    workers: int = 1,
 ) -> ObjectSet:
-    """A built-in dataset (``BUILTIN`` or 'bench') or a folder of meshes, prepared and cached.
+    """A built-in dataset (``BUILTIN`` or 'bench') or a folder of meshes, prepared and cached (a folder is
+    prepared anew each time, over ``workers`` processes).
 
     count: the first ``count`` objects (fewer for quick runs and tests, up to ``MAX_COUNT`` for more data);
         the split stays i % 5 == 4.
@@ -269,7 +271,8 @@ def load_dataset(
     path = Path(name)
     if name not in BUILTIN:
         if path.is_dir():
-            return load_folder(path, seed=seed, surface_points=surface_points, density=density, mass_range=mass_range)
+            return load_folder(path, seed=seed, surface_points=surface_points, density=density,
+                               mass_range=mass_range, workers=workers)
         raise ValueError(
             f"unknown dataset {name!r}: expected one of {list(BUILTIN) + [BENCH]} or a folder of meshes"
         )
@@ -322,24 +325,61 @@ def bench_objects(surface_points: int = 128) -> ObjectSet:
     return ObjectSet(BENCH, objects, np.array(["train"] * 4))
 
 
+PARALLEL_FROM = 32
+"""Folders of at least this many mesh files are prepared over worker processes (``prepare_files``): most
+of an object's preparation is trimesh's stable-pose search, about 0.05 s a mesh, so a folder of 500 took
+17-20 s on one core."""
+
+
+def _prepare_file(f: Path, scale: float | None, seed: int, kwargs: dict) -> PreparedObject | ObjectError:
+    try:
+        mesh = load_mesh(f)
+        if scale is not None:
+            mesh.apply_scale(scale)
+        return prepare(mesh, f.stem, object_seed(f.name, 0, seed), normalise=scale is None, **kwargs)
+    except ObjectError as exc:
+        return exc
+
+
+def prepare_files(files: list[Path], scale: float | None, seed: int, workers: int = 1,
+                  **kwargs) -> list[PreparedObject | ObjectError]:
+    """Each mesh file loaded and prepared (``mesh.prepare``), in order: normalised to the protocol's sizes
+    (``scale`` None) or scaled by ``scale`` and kept at that size. A file that cannot be used gives its
+    ObjectError in its place. With ``workers`` > 1 and at least ``PARALLEL_FROM`` files the files are
+    spread over that many spawned processes; every object's seed comes from its file name, so the objects
+    are the same either way."""
+    from functools import partial
+
+    from tqdm import tqdm
+
+    work = partial(_prepare_file, scale=scale, seed=seed, kwargs=kwargs)
+    bar = dict(total=len(files), desc=f"preparing {files[0].parent.name}" if files else "preparing",
+               leave=False, disable=None)
+    if workers <= 1 or len(files) < PARALLEL_FROM:
+        return [work(f) for f in tqdm(files, **bar)]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        return list(tqdm(pool.map(work, files, chunksize=8), **bar))
+
+
 def load_folder(
     path: Path, *, seed: int = 0, surface_points: int = 128, density: float = 500.0,
-    mass_range: tuple[float, float] = (0.05, 0.5),
+    mass_range: tuple[float, float] = (0.05, 0.5), workers: int = 1,
 ) -> ObjectSet:
-    """Every mesh file in ``path`` (sorted by name); broken files are skipped with a warning."""
+    """Every mesh file in ``path`` (sorted by name); broken files are skipped with a warning. ``workers``:
+    processes that prepare the meshes (``prepare_files``)."""
     files = sorted(p for p in path.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
     if not files:
         raise ValueError(f"{path}: folder holds no mesh files (expected {', '.join(MESH_SUFFIXES)})")
     objects = []
-    for i, f in enumerate(files):
-        try:
-            mesh = load_mesh(f)
-            objects.append(
-                prepare(mesh, f.stem, object_seed(f.name, 0, seed), surface_points=surface_points,
-                        density=density, mass_range=mass_range)
-            )
-        except ObjectError as exc:
-            log.warning("skipping %s", exc)
+    for f, obj in zip(files, prepare_files(files, None, seed, workers, surface_points=surface_points,
+                                           density=density, mass_range=mass_range)):
+        if isinstance(obj, ObjectError):
+            log.warning("skipping %s", obj)
+        else:
+            objects.append(obj)
     if not objects:
         raise ValueError(f"{path}: none of the {len(files)} mesh files could be used")
     split = np.array(["test" if i % 5 == 4 else "train" for i in range(len(objects))])

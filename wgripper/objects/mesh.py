@@ -16,6 +16,16 @@ import trimesh
 
 log = logging.getLogger(__name__)
 
+
+def _drop_short_sample_notice(record: logging.LogRecord) -> bool:
+    # trimesh warns once a mesh when even sampling returns fewer points than asked; surface_samples
+    # expects that (it weighs the samples it got), and on a folder of 500 meshes the notices bury the
+    # warnings that matter.
+    return not record.getMessage().startswith("only got ")
+
+
+logging.getLogger("trimesh.sample").addFilter(_drop_short_sample_notice)
+
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 MAX_POSES = 8
 """Resting poses kept per object (the most probable ones, renormalised)."""

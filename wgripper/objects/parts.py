@@ -21,8 +21,8 @@ from scipy.spatial.transform import Rotation
 
 from ..config import TrialConfig
 from ..gripper.design import OPEN_GAP
-from .datasets import BENCH, BUILTIN, ObjectSet, load_dataset, object_seed
-from .mesh import MESH_SUFFIXES, ObjectError, PreparedObject, load_mesh, prepare
+from .datasets import BENCH, BUILTIN, ObjectSet, load_dataset, prepare_files
+from .mesh import MESH_SUFFIXES, ObjectError, PreparedObject
 
 log = logging.getLogger(__name__)
 
@@ -88,33 +88,35 @@ def load_objects(
     count: int | None = None,
     seed: int = 0,
     surface_points: int = 128,
+    workers: int = 1,
 ) -> ObjectSet:
     """A run's objects: a built-in dataset or a folder, normalised (the protocol) or at true scale.
 
     units: 'normalised', or 'mm' / 'm' for a folder whose mesh coordinates are in those units.
     mass: every part's mass [kg] (None: from ``density``). density: [kg/m^3] (None: 500).
-    count: only the first ``count`` objects (built-in datasets).
+    count: only the first ``count`` objects (built-in datasets). workers: processes that prepare a
+    folder's meshes.
     """
     check_part_options(units, mass, density, dataset)
     rho = PROTOCOL_DENSITY if density is None else float(density)
     if units == NORMALISED:
         mass_range = (float(mass), float(mass)) if mass is not None else PROTOCOL_MASS_RANGE
         return load_dataset(dataset, seed=seed, count=count, surface_points=surface_points, density=rho,
-                            mass_range=mass_range)
+                            mass_range=mass_range, workers=workers)
     return load_parts(Path(dataset), units=units, mass=mass, density=rho, seed=seed,
-                      surface_points=surface_points)
+                      surface_points=surface_points, workers=workers)
 
 
 def load_parts(
     path: Path, *, units: str, mass: float | None = None, density: float = PROTOCOL_DENSITY, seed: int = 0,
-    surface_points: int = 128, fit_clearance: float = TrialConfig.fit_clearance,
+    surface_points: int = 128, fit_clearance: float = TrialConfig.fit_clearance, workers: int = 1,
 ) -> ObjectSet:
     """Every mesh file in folder ``path`` at true scale (sorted by name; broken files skipped with a warning).
 
     Mesh coordinates are in ``units`` ('mm' or 'm'). Each part's mass is ``mass`` [kg] or ``density``
     [kg/m^3] times its volume, unclamped. A part that fits between the open fingers in none of its
     resting poses raises ValueError naming the file and its size. Fewer than ``SMALL_FOLDER`` parts are
-    all training parts (``split_for``).
+    all training parts (``split_for``). ``workers``: processes that prepare the meshes (``prepare_files``).
     """
     if units not in UNITS:
         raise ValueError(f"units must be one of {list(UNITS)} for true-scale parts, got {units!r}")
@@ -126,14 +128,10 @@ def load_parts(
     mass_range = (float(mass), float(mass)) if mass is not None else (0.0, math.inf)
     lo, hi = TRUE_SCALE_MASS_RANGE
     objects = []
-    for f in files:
-        try:
-            mesh = load_mesh(f)
-            mesh.apply_scale(UNITS[units])
-            obj = prepare(mesh, f.stem, object_seed(f.name, 0, seed), normalise=False, density=density,
-                          mass_range=mass_range, surface_points=surface_points)
-        except ObjectError as exc:
-            log.warning("skipping %s", exc)
+    for f, obj in zip(files, prepare_files(files, UNITS[units], seed, workers, density=density,
+                                           mass_range=mass_range, surface_points=surface_points)):
+        if isinstance(obj, ObjectError):
+            log.warning("skipping %s", obj)
             continue
         check_fits(obj, f, units, fit_clearance)
         if not lo <= obj.mass <= hi:

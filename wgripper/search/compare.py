@@ -12,9 +12,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-METHODS = ("es", "cl", "gen", "es-gen")
+METHODS = ("es", "cl", "gen", "es-gen", "es-6")
 """Search methods in table order: plain CMA-ES, CMA-ES with the curriculum, the learned model's proposals
-with a small simulated check, and CMA-ES screened by the model (``search.surrogate``)."""
+with a small simulated check, CMA-ES screened by the model (``search.surrogate``), and es-gen's control:
+plain CMA-ES that simulates as many candidates a generation as es-gen does (``SurrogateConfig.keep``, 6)
+and no model, so the two spend the same simulated trials."""
+SUMMARY_KEY = {"es-6": "es"}
+"""The key of a method's designed success in its run's summary.json where it is not the method's own name
+(es-6 is a plain-ES run)."""
 SELECTABLE = ("es", "cl")
 """The methods "selected" chooses between: both record their best design's score at D on every training
 object (``design_run.select_final``), so their training scores compare."""
@@ -40,7 +45,8 @@ def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=Non
     so (``score_at``); older curriculum runs recorded a score at d < D there, so "selected" is only fair
     between runs that carry ``score_at``."""
     best = json.loads((run / "best_design.json").read_text())
-    row = {"neutral": summary["neutral"], "designed": summary[method], "gain": summary["gain"],
+    row = {"neutral": summary["neutral"], "designed": summary[SUMMARY_KEY.get(method, method)],
+           "gain": summary["gain"],
            "train_score": best["score"], "wall_s": summary["wall_s"],
            "simulated_trials": summary["simulated_trials"], "trials_per_object": summary["trials_per_object"]}
     if mujoco:

@@ -338,7 +338,7 @@ def run_objects(cfg: DesignRunConfig):
     ``density``). A dataset of fewer than 5 objects has no test object under the every-fifth split; test
     is then the training objects, judged on new poses (the held-out seed), and ``held_out_kind`` says so."""
     objs = load_objects(cfg.dataset, units=cfg.units, mass=cfg.mass, density=cfg.density,
-                        count=cfg.dataset_count or None, seed=0)
+                        count=cfg.dataset_count or None, seed=0, workers=cfg.workers)
     if cfg.gripper != "generic":  # the generic opening is the one load_objects already checks against
         check_objects_fit(objs.objects, get_gripper(cfg.gripper), PRESETS[cfg.preset].trial.fit_clearance,
                           what=cfg.dataset, true_scale=cfg.units != NORMALISED)

@@ -11,7 +11,8 @@
 4. The held-out judgement, robustness and export of every design run (``judge_and_export``).
 
 Run directory: as a CMA-ES run's, with ``gen_search.json`` (every start's prediction, the checked designs'
-predictions beside their simulated scores, timings) and ``gen_search.png`` instead of the generation log
+predictions, both the score the ascent climbs and the members' mean, beside their simulated scores; each
+round's prediction for neutral; timings) and ``gen_search.png`` instead of the generation log
 and checkpoint. The search takes seconds to minutes, so it is not checkpointed: a resumed run that has no
 summary searches again, with the same result.
 """
@@ -88,14 +89,16 @@ def run_gen_design(cfg, out: Path, train, test, preset, space, *, resume: bool =
             designs, curve = surrogate.ascend(starts, sc.steps, sc.lr, sc.radius,
                                               progress=stage(f"gen proposals, round {r + 1}"))
             score, mean_pred = surrogate.score(designs)
+            neutral_score, neutral_mean = (float(v[0]) for v in surrogate.score(space.neutral[None]))
             top = np.argsort(-score, kind="stable")[: sc.check]
             batch = designs[top]
             names_r = [f"round {r + 1} start {int(k)}" for k in top]
             predicted = [float(score[k]) for k in top]
+            predicted_mean = [float(mean_pred[k]) for k in top]
             if r == 0:
                 batch = np.concatenate([space.neutral[None], batch])
                 names_r = ["neutral"] + names_r
-                predicted = [float(surrogate.score(space.neutral[None])[0][0])] + predicted
+                predicted, predicted_mean = [neutral_score] + predicted, [neutral_mean] + predicted_mean
             timings["ascent"] += time.perf_counter() - t
             t = time.perf_counter()
             res = evaluate_with_progress(ex, BatchRequest(batch, objs, per_obj, D, check_seed, space),
@@ -104,10 +107,12 @@ def run_gen_design(cfg, out: Path, train, test, preset, space, *, resume: bool =
             trials += int(res.layout.world_count)
             sim = res.score.mean(axis=(1, 2))
             candidates += list(batch)
-            checked += [{"design": n, "round": r + 1, "predicted": pr, "simulated": float(sv)}
-                        for n, pr, sv in zip(names_r, predicted, sim)]
+            checked += [{"design": n, "round": r + 1, "predicted": pr, "predicted_mean": pm, "simulated": float(sv)}
+                        for n, pr, pm, sv in zip(names_r, predicted, predicted_mean, sim)]
+            # The model's view of flat fingers this round (after round 1 it has been fitted to the check).
             rounds.append({"ascent_curve": curve, "start_score": start_score.tolist(), "final_score": score.tolist(),
-                           "final_mean_prediction": mean_pred.tolist()})
+                           "final_mean_prediction": mean_pred.tolist(), "neutral_score": neutral_score,
+                           "neutral_mean_prediction": neutral_mean})
             if r + 1 < sc.rounds:  # the check's trials teach the model about these objects
                 t = time.perf_counter()
                 rows = merge_rows(rows, trial_rows(batch, space, [train.objects[i] for i in objs], res))

@@ -615,6 +615,7 @@ def run_mujoco_trials(
     field_tolerance: float = FIELD_TOLERANCE,
     geometries: Sequence[ObjectGeometry] | None = None,
     progress_fn: Callable[[int, int], None] | None = None,
+    record_every: int = 0,
 ) -> MujocoTrials:
     """Replay every (object, trial) of ``scenario`` with one design in MuJoCo.
 
@@ -628,6 +629,11 @@ def run_mujoco_trials(
         field_tolerance: the finger pieces' allowed deviation from the field [m].
         geometries: object representations (default ``object_geometry`` of each object).
         progress_fn: called as progress_fn(trials_done, trials_total) after each model.
+        record_every: if > 0, ``info['trajectory']`` holds every record_every-th step's object pose and palm
+            position ('time' [n], 'body_q' [n, O, T, 7]: position relative to the environment's hand axis
+            and quaternion x y z w, as ``sim.trials.run_trials(record_every=...)`` records them; 'hand'
+            [n, O, T, 3]), and ``info['grasp_contacts']`` the object-finger contacts at the grasp test
+            (t = 2.0 s): 'count' [O, T, 2] per finger, 'extent' [O, T, 2, 2] their spread along y and z [m].
     """
     import mujoco
 
@@ -635,6 +641,8 @@ def run_mujoco_trials(
     control = _check_control(control)
     if not (isinstance(envs_per_model, (int, np.integer)) and envs_per_model >= 1):
         raise ValueError(f"envs_per_model must be a positive integer, got {envs_per_model!r}")
+    if not (isinstance(record_every, (int, np.integer)) and record_every >= 0):
+        raise ValueError(f"record_every must be a non-negative integer, got {record_every!r}")
     trial = get_preset(preset).trial
     t_setup = time.perf_counter()
     fingers = (finger_pieces(control[0], 0, field_tolerance), finger_pieces(control[1], 1, field_tolerance))
@@ -652,6 +660,10 @@ def run_mujoco_trials(
     k_rest, k_grasp, k_hold = (int(round(x / DT)) for x in (SETTLE_END, GRASP_TIME, HOLD_START))
     times = (np.arange(steps) + 1) * DT
     wall, models = 0.0, 0
+    if record_every:
+        rec_steps = np.arange(record_every, steps + 1, record_every)  # 1-based step counts
+        traj_q, traj_hand = np.zeros((len(rec_steps), O, T, 7)), np.zeros((len(rec_steps), O, T, 3))
+        con_count, con_extent = np.zeros((O, T, 2), dtype=int), np.zeros((O, T, 2, 2))
     for start in range(0, len(pairs_all), envs_per_model):
         pairs = pairs_all[start:start + envs_per_model]
         t0 = time.perf_counter()
@@ -697,6 +709,15 @@ def run_mujoco_trials(
                 rest = d.qpos[qo + 2].copy()
             elif i + 1 == k_grasp:
                 qpos_grasp = d.qpos.copy()
+                if record_every:
+                    _grasp_contacts(m, d, envs, con_count, con_extent)
+            if record_every and (i + 1) % record_every == 0:
+                r = (i + 1) // record_every - 1
+                for env_i, env in enumerate(envs):
+                    q = d.qpos[env.qpos_object:env.qpos_object + 7]
+                    traj_q[r, env.obj, env.trial, :3] = q[:3] - (ex[env_i], 0.0, 0.0)
+                    traj_q[r, env.obj, env.trial, 3:] = q[[4, 5, 6, 3]]  # w x y z -> x y z w
+                    traj_hand[r, env.obj, env.trial] = d.qpos[qh[env_i]:qh[env_i] + 3]
             if k_hold < i + 1 <= k_grasp and d.ncon:
                 c = d.contact
                 g1, g2 = c.geom[:, 0], c.geom[:, 1]
@@ -731,12 +752,34 @@ def run_mujoco_trials(
             unstable[o, k] = bad
         if progress_fn is not None:
             progress_fn(min(start + envs_per_model, len(pairs_all)), len(pairs_all))
+    info = {"engine": "mujoco", "version": mujoco.__version__, "models": models, "envs_per_model": envs_per_model,
+            "dt": DT, "solref_timeconst": SOLREF_TIMECONST,
+            "solver": f"Newton it={SOLVER_ITERATIONS} ls={LS_ITERATIONS} elliptic impratio={IMPRATIO:g} implicitfast",
+            "threads": 1}
+    if record_every:
+        info["trajectory"] = {"time": rec_steps * DT, "body_q": traj_q, "hand": traj_hand}
+        info["grasp_contacts"] = {"count": con_count, "extent": con_extent}
     return MujocoTrials(
         grasp=grasp, shake=shake, rest_z=out["rest_z"], final_position=final_pos, final_palm=final_palm,
         final_slide=out["final_slide"], hold_penetration=out["hold_penetration"], unstable=unstable,
-        fingers=fingers, geometries=list(geometries), setup_time=setup, wall_time=wall,
-        info={"engine": "mujoco", "version": mujoco.__version__, "models": models, "envs_per_model": envs_per_model,
-              "dt": DT, "solref_timeconst": SOLREF_TIMECONST,
-              "solver": f"Newton it={SOLVER_ITERATIONS} ls={LS_ITERATIONS} elliptic impratio={IMPRATIO:g} implicitfast",
-              "threads": 1},
+        fingers=fingers, geometries=list(geometries), setup_time=setup, wall_time=wall, info=info,
     )
+
+
+def _grasp_contacts(m, d, envs, count: np.ndarray, extent: np.ndarray) -> None:
+    """Per environment and finger: how many object-finger contacts MuJoCo has now and how far apart they
+    lie along y and z (``run_mujoco_trials(record_every=...)``)."""
+    body_of = m.geom_bodyid
+    where = {}  # (object body, finger body) either way round -> (environment index, finger)
+    for env in envs:
+        for f, b in enumerate(env.bodies_finger):
+            where[(env.body_object, b)] = where[(b, env.body_object)] = (env.e, f)
+    points: dict = {}
+    for j in range(d.ncon):
+        key = (int(body_of[d.contact.geom[j, 0]]), int(body_of[d.contact.geom[j, 1]]))
+        if key in where:
+            points.setdefault(where[key], []).append(d.contact.pos[j, 1:3].copy())
+    for (e, f), pts in points.items():
+        pts = np.array(pts)
+        count[envs[e].obj, envs[e].trial, f] = len(pts)
+        extent[envs[e].obj, envs[e].trial, f] = np.ptp(pts, axis=0)

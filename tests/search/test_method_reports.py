@@ -1,0 +1,93 @@
+"""Reports on design methods: scripts/gen_calibration.py (predicted against simulated gains of a gen run's
+checked proposals), scripts/compare_methods.py (two methods on the same replayed trials) and
+compare.run_row reading a run under its summary's key (es-6 is a plain-ES run)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+from wgripper.search.compare import run_row
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _script(name: str = "gen_calibration"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _gen_run(path: Path) -> Path:
+    path.mkdir()
+    (path / "config.toml").write_text('dataset = "runs/parts"\n')
+    checked = [{"design": "neutral", "round": 1, "predicted": 0.8, "predicted_mean": 0.8, "simulated": 0.7}]
+    checked += [{"design": f"round 1 start {k}", "round": 1, "predicted": 0.0, "predicted_mean": 0.9 + 0.01 * k,
+                 "simulated": 0.7 - 0.01 * k} for k in range(3)]
+    checked += [{"design": f"round 2 start {k}", "round": 2, "predicted": 0.0, "predicted_mean": 0.6 + 0.01 * k,
+                 "simulated": 0.7 + 0.01 * k} for k in range(3)]
+    rounds = [{"neutral_mean_prediction": 0.8}, {"neutral_mean_prediction": 0.65}]
+    (path / "gen_search.json").write_text(json.dumps({"checked": checked, "rounds": rounds, "chosen": "x"}))
+    return path
+
+
+def test_gains_optimism_and_ranking(tmp_path):
+    cal = _script()
+    r = cal.run_calibration(_gen_run(tmp_path / "run"))
+    one, two = r["rounds"]
+    # Round 1: predicted +0.10..+0.12 over neutral, simulated 0..-0.02, and in the opposite order.
+    assert one["predicted_gain"] == pytest.approx(0.11) and one["simulated_gain"] == pytest.approx(-0.01)
+    assert one["optimism"] == pytest.approx(0.12) and one["rank_correlation"] == pytest.approx(-1.0)
+    # Round 2 is judged against that round's own neutral prediction: -0.05..-0.03 against 0..+0.02.
+    assert two["predicted_gain"] == pytest.approx(-0.04) and two["optimism"] == pytest.approx(-0.05)
+    assert two["rank_correlation"] == pytest.approx(1.0) and two["best_simulated_gain"] == pytest.approx(0.02)
+    assert cal.spearman([1, 1, 1], [1, 2, 3]) is None and cal.spearman([1, 2], [2, 1]) is None
+
+
+def test_runs_without_neutral_predictions_are_refused(tmp_path):
+    cal = _script()
+    run = _gen_run(tmp_path / "run")
+    rec = json.loads((run / "gen_search.json").read_text())
+    rec["rounds"] = [{}, {}]
+    (run / "gen_search.json").write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="per-round neutral prediction"):
+        cal.run_calibration(run)
+
+
+def test_control_runs_read_their_plain_es_summary(tmp_path):
+    (tmp_path / "best_design.json").write_text(json.dumps({"score": 0.9}))
+    summary = {"neutral": {"score": 0.7}, "es": {"score": 0.8}, "gain": {"score": 0.1, "score_ci": [0.0, 0.2]},
+               "wall_s": 1.0, "simulated_trials": 10, "trials_per_object": 2}
+    row = run_row(tmp_path, summary, "es-6", mujoco=False)
+    assert row["designed"] == {"score": 0.8} and row["train_score"] == 0.9
+
+
+def _crosscheck(run: Path, designed: dict, seed: int = 5) -> None:
+    """A cross-check report of two objects x 2 trials whose designed labels are ``designed[engine]``
+    ([objects, trials] of (grasp, shake))."""
+    run.mkdir(parents=True)
+    trials = [{"object": name, "trial": k,
+               "designed": {e: {"grasp": designed[e][o][k][0], "shake": designed[e][o][k][1]} for e in designed}}
+              for o, name in enumerate(("a", "b")) for k in range(2)]
+    (run / "crosscheck.json").write_text(json.dumps({"objects": [{"name": "a"}, {"name": "b"}], "trials": trials,
+                                                    "trials_per_object": 2, "seed": seed}))
+
+
+def test_methods_compared_trial_for_trial(tmp_path, capsys):
+    cmp = _script("compare_methods")
+    yes, half, no = (True, True), (True, False), (False, False)
+    _crosscheck(tmp_path / "parts-es-gen-s0", {"wgripper": [[yes, yes], [yes, half]], "mujoco": [[half, half], [no, no]]})
+    _crosscheck(tmp_path / "parts-es-6-s0", {"wgripper": [[half, half], [yes, half]], "mujoco": [[half, half], [half, no]]})
+    assert cmp.main([str(tmp_path), "runs/parts", "es-gen", "es-6", "--seeds", "0"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    s0 = rep["per_seed"]["0"]
+    assert s0["wgripper"]["a"] == pytest.approx(0.875) and s0["wgripper"]["difference"] == pytest.approx(0.25)
+    assert s0["mujoco"]["difference"] == pytest.approx(-0.125)
+    assert rep["all_seeds"]["wgripper"]["difference"] == pytest.approx(0.25)
+    _crosscheck(tmp_path / "parts-es-gen-s1", {"wgripper": [[yes, yes], [yes, yes]], "mujoco": [[yes, yes], [yes, yes]]})
+    _crosscheck(tmp_path / "parts-es-6-s1", {"wgripper": [[yes, yes], [yes, yes]], "mujoco": [[yes, yes], [yes, yes]]},
+                seed=6)
+    with pytest.raises(SystemExit):  # seed 1's runs were replayed on different trials
+        cmp.main([str(tmp_path), "runs/parts", "es-gen", "es-6", "--seeds", "0,1"])
