@@ -1,23 +1,15 @@
-"""Reports on design methods: scripts/gen_calibration.py (predicted against simulated gains of a gen run's
-checked proposals), scripts/compare_methods.py (two methods on the same replayed trials) and
-compare.run_row reading a run under its summary's key (es-6 is a plain-ES run)."""
+"""Reports on design methods (wgripper.search.reports, behind scripts/gen_calibration.py and
+scripts/compare_methods.py): predicted against simulated gains of a gen run's checked proposals, two
+methods on the same replayed trials; and compare.run_row reading a run under its summary's key (es-6 is a
+plain-ES run)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
+from wgripper.search import reports
 from wgripper.search.compare import run_row
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _script(name: str = "gen_calibration"):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _gen_run(path: Path) -> Path:
@@ -34,8 +26,7 @@ def _gen_run(path: Path) -> Path:
 
 
 def test_gains_optimism_and_ranking(tmp_path):
-    cal = _script()
-    r = cal.run_calibration(_gen_run(tmp_path / "run"))
+    r = reports.gen_calibration(_gen_run(tmp_path / "run"))
     one, two = r["rounds"]
     # Round 1: predicted +0.10..+0.12 over neutral, simulated 0..-0.02, and in the opposite order.
     assert one["predicted_gain"] == pytest.approx(0.11) and one["simulated_gain"] == pytest.approx(-0.01)
@@ -43,17 +34,18 @@ def test_gains_optimism_and_ranking(tmp_path):
     # Round 2 is judged against that round's own neutral prediction: -0.05..-0.03 against 0..+0.02.
     assert two["predicted_gain"] == pytest.approx(-0.04) and two["optimism"] == pytest.approx(-0.05)
     assert two["rank_correlation"] == pytest.approx(1.0) and two["best_simulated_gain"] == pytest.approx(0.02)
-    assert cal.spearman([1, 1, 1], [1, 2, 3]) is None and cal.spearman([1, 2], [2, 1]) is None
+    assert reports.spearman([1, 1, 1], [1, 2, 3]) is None and reports.spearman([1, 2], [2, 1]) is None
+    pooled = reports.pooled_calibration([r, r])
+    assert pooled[0]["proposals"] == 6 and pooled[0]["optimism"] == pytest.approx(0.12)
 
 
 def test_runs_without_neutral_predictions_are_refused(tmp_path):
-    cal = _script()
     run = _gen_run(tmp_path / "run")
     rec = json.loads((run / "gen_search.json").read_text())
     rec["rounds"] = [{}, {}]
     (run / "gen_search.json").write_text(json.dumps(rec))
     with pytest.raises(ValueError, match="per-round neutral prediction"):
-        cal.run_calibration(run)
+        reports.gen_calibration(run)
 
 
 def test_control_runs_read_their_plain_es_summary(tmp_path):
@@ -64,30 +56,28 @@ def test_control_runs_read_their_plain_es_summary(tmp_path):
     assert row["designed"] == {"score": 0.8} and row["train_score"] == 0.9
 
 
-def _crosscheck(run: Path, designed: dict, seed: int = 5) -> None:
+def _crosscheck(designed: dict, seed: int = 5) -> dict:
     """A cross-check report of two objects x 2 trials whose designed labels are ``designed[engine]``
     ([objects, trials] of (grasp, shake))."""
-    run.mkdir(parents=True)
     trials = [{"object": name, "trial": k,
                "designed": {e: {"grasp": designed[e][o][k][0], "shake": designed[e][o][k][1]} for e in designed}}
               for o, name in enumerate(("a", "b")) for k in range(2)]
-    (run / "crosscheck.json").write_text(json.dumps({"objects": [{"name": "a"}, {"name": "b"}], "trials": trials,
-                                                    "trials_per_object": 2, "seed": seed}))
+    return {"objects": [{"name": "a"}, {"name": "b"}], "trials": trials, "trials_per_object": 2, "seed": seed}
 
 
-def test_methods_compared_trial_for_trial(tmp_path, capsys):
-    cmp = _script("compare_methods")
+def test_methods_compared_trial_for_trial():
     yes, half, no = (True, True), (True, False), (False, False)
-    _crosscheck(tmp_path / "parts-es-gen-s0", {"wgripper": [[yes, yes], [yes, half]], "mujoco": [[half, half], [no, no]]})
-    _crosscheck(tmp_path / "parts-es-6-s0", {"wgripper": [[half, half], [yes, half]], "mujoco": [[half, half], [half, no]]})
-    assert cmp.main([str(tmp_path), "runs/parts", "es-gen", "es-6", "--seeds", "0"]) == 0
-    rep = json.loads(capsys.readouterr().out)
-    s0 = rep["per_seed"]["0"]
+    a = _crosscheck({"wgripper": [[yes, yes], [yes, half]], "mujoco": [[half, half], [no, no]]})
+    b = _crosscheck({"wgripper": [[half, half], [yes, half]], "mujoco": [[half, half], [half, no]]})
+    rep = reports.compare_designs({0: (a, b)})
+    s0 = rep["per_seed"][0]
     assert s0["wgripper"]["a"] == pytest.approx(0.875) and s0["wgripper"]["difference"] == pytest.approx(0.25)
     assert s0["mujoco"]["difference"] == pytest.approx(-0.125)
-    assert rep["all_seeds"]["wgripper"]["difference"] == pytest.approx(0.25)
-    _crosscheck(tmp_path / "parts-es-gen-s1", {"wgripper": [[yes, yes], [yes, yes]], "mujoco": [[yes, yes], [yes, yes]]})
-    _crosscheck(tmp_path / "parts-es-6-s1", {"wgripper": [[yes, yes], [yes, yes]], "mujoco": [[yes, yes], [yes, yes]]},
-                seed=6)
-    with pytest.raises(SystemExit):  # seed 1's runs were replayed on different trials
-        cmp.main([str(tmp_path), "runs/parts", "es-gen", "es-6", "--seeds", "0,1"])
+    assert rep["all_seeds"]["wgripper"]["difference"] == pytest.approx(0.25) and rep["objects"] == 2
+    held = {"wgripper": [[yes, yes], [yes, yes]], "mujoco": [[yes, yes], [yes, yes]]}
+    with pytest.raises(ValueError, match="different trials"):  # seed 1's runs replayed on other trials
+        reports.compare_designs({0: (a, b), 1: (_crosscheck(held), _crosscheck(held, seed=6))})
+    broken = json.loads(json.dumps(a))
+    broken["trials"] = broken["trials"][:-1]
+    with pytest.raises(ValueError, match="trials missing"):
+        reports.designed_scores(broken)
