@@ -355,9 +355,11 @@ def prepare_files(files: list[Path], scale: float | None, seed: int, workers: in
     work = partial(_prepare_file, scale=scale, seed=seed, kwargs=kwargs)
     bar = dict(total=len(files), desc=f"preparing {files[0].parent.name}" if files else "preparing",
                leave=False, disable=None)
-    if workers <= 1 or len(files) < PARALLEL_FROM:
-        return [work(f) for f in tqdm(files, **bar)]
     import multiprocessing as mp
+
+    # A daemonic process (a pool's worker) may not start processes of its own: it prepares them itself.
+    if workers <= 1 or len(files) < PARALLEL_FROM or mp.current_process().daemon:
+        return [work(f) for f in tqdm(files, **bar)]
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
