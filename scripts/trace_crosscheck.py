@@ -26,19 +26,15 @@ def trace(run: Path, fingers: str, trials: int) -> dict:
     import numpy as np
 
     from wgripper.gripper.design import FINGER_DROP
-    from wgripper.gripper.io import load_design
-    from wgripper.search.design_run import heldout_seed, load_run_config
     from wgripper.sim.scenario import make_scenario
     from wgripper.sim.trials import run_trials
-    from wgripper.validate.crosscheck import split_objects
+    from wgripper.validate.crosscheck import run_replay
     from wgripper.validate.mujoco_ref import run_mujoco_trials
 
-    cfg = load_run_config(run, "its labels would be this version's; trace a run of this version")
-    u, space = load_design(run)
+    cfg, u, space, objects, seed, D = run_replay(run, trials)
     if fingers == "flat":
         u = space.neutral
-    objects = split_objects(cfg, "test", None)
-    preset, D, seed = cfg.protocol(), cfg.curriculum.target, heldout_seed(cfg, trials)
+    preset = cfg.protocol()
     scenario = make_scenario(objects, trials, preset.trial, D, seed)
     ours = run_trials(u[None], objects, trials, D, preset, seed=seed, design_space=space, record_every=10,
                       scenario=scenario)

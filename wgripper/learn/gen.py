@@ -131,7 +131,8 @@ class GEN(nn.Module):
         deg = torch.zeros(self.node_pos.shape[0], device=h.device, dtype=h.dtype).index_add_(
             0, dst, torch.ones_like(dst, dtype=h.dtype))
         # Node-major [N, B, H] while messages pass: gathering and adding whole rows per edge is faster
-        # than indexing the middle dimension (about 1.3x for a surrogate's batch of 512 graphs).
+        # than indexing the middle dimension (an ascent step of 16 starts x 32 clouds 1.85x faster,
+        # scripts/bench_surrogate.py; docs/benchmarks.md).
         h = h.transpose(0, 1)
         rel, inv_deg = rel.unsqueeze(1), 1.0 / deg.clamp(min=1)[:, None, None]
         for _ in range(self.steps):

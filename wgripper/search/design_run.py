@@ -421,8 +421,7 @@ def run_design(
         state = _new_state(cfg, space)
 
     surrogate = _run_surrogate(cfg, state, train, preset, space) if cfg.method == "es-gen" else None
-    executor = make_executor(train.objects, preset, cfg.workers, device=cfg.device, kind=cfg.executor,
-                             address=cfg.ray_address)
+    executor = _executor(cfg, train, preset)
     done_this_call = 0
     interrupted = False
     try:

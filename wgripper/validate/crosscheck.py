@@ -236,6 +236,17 @@ def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = 
     and held-out seed (``design_run.heldout_seed``, unless ``seed`` is given). A run made under another
     protocol version is refused. ``kwargs`` go to ``crosscheck``. The report also names the run, its
     dataset and the split."""
+    cfg, u, space, objs, seed, difficulty = run_replay(run, trials, split=split, seed=seed, difficulty=difficulty,
+                                                       max_objects=max_objects)
+    report = crosscheck(objs, u, trials, cfg.protocol(), difficulty, seed, space=space, **kwargs)
+    return {"run": str(run), "dataset": cfg.dataset, "split": split, **report}
+
+
+def run_replay(run, trials: int, *, split: str = "test", seed: int | None = None, difficulty: float | None = None,
+               max_objects: int | None = None) -> tuple:
+    """(config, best design u, design space, objects, seed, difficulty) of the trials ``crosscheck_run``
+    replays for a finished run (its arguments, the same defaults); a run made under another protocol
+    version is refused."""
     from ..gripper.io import load_design
     from ..search.design_run import heldout_seed, load_run_config
 
@@ -246,5 +257,4 @@ def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = 
         raise ValueError(f"{run}: no objects in split {split!r}")
     seed = seed if seed is not None else heldout_seed(cfg, trials)
     difficulty = difficulty if difficulty is not None else cfg.curriculum.target
-    report = crosscheck(objs, u, trials, cfg.protocol(), difficulty, seed, space=space, **kwargs)
-    return {"run": str(run), "dataset": cfg.dataset, "split": split, **report}
+    return cfg, u, space, objs, seed, difficulty

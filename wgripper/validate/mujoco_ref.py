@@ -676,14 +676,17 @@ def run_mujoco_trials(
                  (m.body(f"finger0_{e}").id, m.body(f"finger1_{e}").id))
             for e, (o, k) in enumerate(pairs)
         ]
-        # Per body: which environment, and 1 for the object, 2 for a finger (penetration bookkeeping).
+        # Per body: which environment, 1 for the object and 2 for a finger, and which finger (contact
+        # bookkeeping: penetration, and the recorded grasp contacts).
         body_env = np.full(m.nbody, -1)
         body_kind = np.zeros(m.nbody, dtype=int)
+        body_finger = np.full(m.nbody, -1)
         for env in envs:
             body_env[[env.body_object, *env.bodies_finger]] = env.e
             body_kind[env.body_object] = 1
             body_kind[list(env.bodies_finger)] = 2
-        geom_env, geom_kind = body_env[m.geom_bodyid], body_kind[m.geom_bodyid]
+            body_finger[list(env.bodies_finger)] = (0, 1)
+        geom_env, geom_kind, geom_finger = (a[m.geom_bodyid] for a in (body_env, body_kind, body_finger))
         U = np.zeros((steps, m.nu))
         for env in envs:
             o, k = env.obj, env.trial
@@ -709,8 +712,8 @@ def run_mujoco_trials(
                 rest = d.qpos[qo + 2].copy()
             elif i + 1 == k_grasp:
                 qpos_grasp = d.qpos.copy()
-                if record_every:
-                    _grasp_contacts(m, d, envs, con_count, con_extent)
+                if record_every and d.ncon:
+                    _grasp_contacts(d, geom_env, geom_kind, geom_finger, envs, con_count, con_extent)
             if record_every and (i + 1) % record_every == 0:
                 r = (i + 1) // record_every - 1
                 for env_i, env in enumerate(envs):
@@ -719,11 +722,9 @@ def run_mujoco_trials(
                     traj_q[r, env.obj, env.trial, 3:] = q[[4, 5, 6, 3]]  # w x y z -> x y z w
                     traj_hand[r, env.obj, env.trial] = d.qpos[qh[env_i]:qh[env_i] + 3]
             if k_hold < i + 1 <= k_grasp and d.ncon:
-                c = d.contact
-                g1, g2 = c.geom[:, 0], c.geom[:, 1]
-                pair = ((geom_kind[g1] == 1) & (geom_kind[g2] == 2)) | ((geom_kind[g1] == 2) & (geom_kind[g2] == 1))
+                pair, finger_geom = _object_finger_contacts(d, geom_kind)
                 if pair.any():
-                    np.maximum.at(pen, geom_env[g1[pair]], -c.dist[pair])
+                    np.maximum.at(pen, geom_env[finger_geom[pair]], -d.contact.dist[pair])
         wall += time.perf_counter() - t0
         models += 1
         W = mujoco.mjtWarning
@@ -766,20 +767,20 @@ def run_mujoco_trials(
     )
 
 
-def _grasp_contacts(m, d, envs, count: np.ndarray, extent: np.ndarray) -> None:
+def _object_finger_contacts(d, geom_kind: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mask of d's contacts between an object and a finger, each contact's finger-side geom)."""
+    g1, g2 = d.contact.geom[:, 0], d.contact.geom[:, 1]
+    pair = ((geom_kind[g1] == 1) & (geom_kind[g2] == 2)) | ((geom_kind[g1] == 2) & (geom_kind[g2] == 1))
+    return pair, np.where(geom_kind[g1] == 2, g1, g2)
+
+
+def _grasp_contacts(d, geom_env, geom_kind, geom_finger, envs, count: np.ndarray, extent: np.ndarray) -> None:
     """Per environment and finger: how many object-finger contacts MuJoCo has now and how far apart they
     lie along y and z (``run_mujoco_trials(record_every=...)``)."""
-    body_of = m.geom_bodyid
-    where = {}  # (object body, finger body) either way round -> (environment index, finger)
-    for env in envs:
-        for f, b in enumerate(env.bodies_finger):
-            where[(env.body_object, b)] = where[(b, env.body_object)] = (env.e, f)
-    points: dict = {}
-    for j in range(d.ncon):
-        key = (int(body_of[d.contact.geom[j, 0]]), int(body_of[d.contact.geom[j, 1]]))
-        if key in where:
-            points.setdefault(where[key], []).append(d.contact.pos[j, 1:3].copy())
-    for (e, f), pts in points.items():
-        pts = np.array(pts)
-        count[envs[e].obj, envs[e].trial, f] = len(pts)
-        extent[envs[e].obj, envs[e].trial, f] = np.ptp(pts, axis=0)
+    pair, finger_geom = _object_finger_contacts(d, geom_kind)
+    env_of, finger_of = geom_env[finger_geom[pair]], geom_finger[finger_geom[pair]]
+    yz = d.contact.pos[pair, 1:3]
+    for e, f in set(zip(env_of.tolist(), finger_of.tolist())):
+        sel = (env_of == e) & (finger_of == f)
+        count[envs[e].obj, envs[e].trial, f] = int(sel.sum())
+        extent[envs[e].obj, envs[e].trial, f] = np.ptp(yz[sel], axis=0)
