@@ -143,6 +143,7 @@ def advance_schedule(
     hand_force_limit: float,
     grasp_margin: float,
     shake_radius: float,
+    shake_turn_cos: float,
     finger_drop: float,
     # Out:
     step_out: wp.array[int],
@@ -152,6 +153,8 @@ def advance_schedule(
     hand_vel_out: wp.array[wp.vec3],
     world_rest_z: wp.array[float],
     world_grip_offset: wp.array[wp.vec3],
+    world_grip_quat: wp.array[wp.quat],
+    world_turn_dot: wp.array[float],
     grasp_out: wp.array[int],
     shake_out: wp.array[int],
     nonfinite_out: wp.array[int],
@@ -168,6 +171,10 @@ def advance_schedule(
     world_rest_z: the object's resting centre height, written at the end of the settle [m].
     world_grip_offset: the object's centre minus the pinch centre at the grasp test (t = 2.0) [m]; the
         shake test measures how far the object moved in the hand from there (PROTOCOL v3).
+    shake_turn_cos: cos of half the turn bound of the shake test (``TrialConfig.shake_turn_limit``; 0 for
+        180 degrees, no bound); world_grip_quat: the object's orientation at the grasp test;
+        world_turn_dot: the least |q_grasp . q| since, i.e. cos of half the most it turned. The hand does
+        not rotate, so the object's turn in the world is its turn in the hand.
     grasp_out, shake_out, nonfinite_out: labels 0/1, shape [world_count], int.
     """
     world = wp.tid()
@@ -208,12 +215,20 @@ def advance_schedule(
     pinch = wp.vec3(hand[0], hand[1], hand[2] - finger_drop)
     if wp.abs(t - GRASP_TIME) < half:
         world_grip_offset[world] = com - pinch
+        world_grip_quat[world] = wp.transform_get_rotation(body_q[world])
+        world_turn_dot[world] = 1.0
         if com[2] > world_rest_z[world] + grasp_margin:
             grasp_out[world] = 1
+    elif t > GRASP_TIME and shake_turn_cos > 0.0:
+        turn_dot = wp.abs(wp.dot(world_grip_quat[world], wp.transform_get_rotation(body_q[world])))
+        world_turn_dot[world] = wp.min(world_turn_dot[world], turn_dot)
     if wp.abs(t - TRIAL_END) < half:
         # v3: held through the shake if it is still up and moved less than shake_radius in the hand since
         # the grasp test (v2 asked |com - pinch| < shake_radius, which a tall object gripped at its top,
         # its centre 5 cm below the pinch, failed before the shake began).
         if grasp_out[world] == 1 and com[2] > world_rest_z[world] + grasp_margin:
-            if wp.length(com - pinch - world_grip_offset[world]) < shake_radius:
+            # and, where a turn bound is set, it never turned by more than the bound in between (the
+            # rotation from q0 to q is 2 acos |q0 . q|).
+            turn_ok = world_turn_dot[world] >= shake_turn_cos
+            if wp.length(com - pinch - world_grip_offset[world]) < shake_radius and turn_ok:
                 shake_out[world] = 1

@@ -34,7 +34,8 @@ def _inputs(args):
     objs = load_dataset(args.dataset, count=args.count).subset(args.split).objects
     seed = args.seed if args.seed is not None else 0
     difficulty = args.difficulty if args.difficulty is not None else 1.0
-    preset = get_preset(args.preset)
+    preset = get_preset(args.preset, **({} if args.shake_turn_limit is None
+                                        else {"shake_turn_limit": args.shake_turn_limit}))
     source = {"dataset": args.dataset, "split": args.split, "count": args.count, "design": str(args.design)}
     if args.max_objects:
         objs = objs[: args.max_objects]
@@ -56,6 +57,9 @@ def main(argv=None) -> int:
     p.add_argument("--difficulty", type=float, default=None, help="d [m/s] (default: the run's target, or 1.0)")
     p.add_argument("--count", type=int, default=None, help="with --dataset: use its first N objects")
     p.add_argument("--max-objects", type=int, default=None, help="use at most N objects of the split")
+    p.add_argument("--shake-turn-limit", type=float, default=None, metavar="DEG",
+                   help="both engines' shake test also asks that the object turned less than DEG degrees in the "
+                   "hand (default: the run's or preset's; 180 = no bound, PROTOCOL v3)")
     p.add_argument("--nudge", type=float, default=0.0, help="also replay poses moved by this [m] in MuJoCo")
     p.add_argument("--nudge-angle", type=float, default=0.1, help="and turned by this [deg] (default: %(default)s)")
     p.add_argument("--resamples", type=int, default=2000, help="bootstrap resamples (default: %(default)s)")
@@ -79,8 +83,10 @@ def main(argv=None) -> int:
                   envs_per_model=args.envs, device=args.device, progress_fn=stage_bars())
     if args.run:
         try:
+            over = {} if args.shake_turn_limit is None else {"shake_turn_limit": args.shake_turn_limit}
             report = crosscheck_run(args.run, args.trials, split=args.split, seed=args.seed,
-                                    difficulty=args.difficulty, max_objects=args.max_objects, **common)
+                                    difficulty=args.difficulty, max_objects=args.max_objects,
+                                    protocol_overrides=over, **common)
         except (ValueError, FileNotFoundError) as e:
             raise SystemExit(f"--run: {e}") from None
         source = {}

@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     from wgripper.search.compare import METHODS, aggregate, markdown_table, run_row
     from wgripper.search.curriculum import CurriculumConfig
     from wgripper.search.design_run import (
-        BUDGETS, CHECKPOINT, SUMMARY, DesignRunConfig, SurrogateConfig, reevaluate, run_design,
+        BUDGETS, CHECKPOINT, CONFIG, SUMMARY, DesignRunConfig, SurrogateConfig, reevaluate, run_design,
     )
     from wgripper.cli_common import stage_bars
     from wgripper.util import quiet_warp, write_json
@@ -75,6 +75,9 @@ def main(argv=None) -> int:
     p.add_argument("--eval-trials", type=int, default=0,
                    help="re-evaluate finished runs with this many new trials per test object (0 = the runs' own)")
     p.add_argument("--mujoco", action="store_true", help="replay every run's held-out trials in MuJoCo too")
+    p.add_argument("--shake-turn-limit", type=float, default=180.0, metavar="DEG",
+                   help="every run's shake test also asks that the object turned less than DEG degrees in the hand, "
+                   "in both engines (default: 180, no bound, as PROTOCOL v3)")
     args = p.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     if not methods or set(methods) - set(METHODS):
@@ -94,9 +97,15 @@ def main(argv=None) -> int:
                 cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=budget,
                                       method={"es": "cma", "cl": "cma", "es-6": "cma"}.get(method, method),
                                       curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"),
-                                      surrogate=SurrogateConfig(model=args.model))
+                                      surrogate=SurrogateConfig(model=args.model),
+                                      shake_turn_limit=args.shake_turn_limit)
                 run = out / f"{Path(name).name}-{method}-s{seed}"  # a folder of meshes by its own name
                 t0 = time.time()
+                if (run / CONFIG).is_file():
+                    made = DesignRunConfig.from_toml(run / CONFIG).shake_turn_limit
+                    if made != cfg.shake_turn_limit:
+                        raise SystemExit(f"{run} was made with --shake-turn-limit {made:g}, not "
+                                         f"{cfg.shake_turn_limit:g}: give another --out")
                 if (run / SUMMARY).is_file():
                     summary = json.loads((run / SUMMARY).read_text())
                 else:
@@ -112,8 +121,10 @@ def main(argv=None) -> int:
                       f"{row['wall_s']:.0f} s of search)", flush=True)
     table = aggregate(runs, args.seeds, methods)
     write_json(out / "fig2.json", {"budget": args.budget, "seeds": args.seeds, "eval_trials": args.eval_trials or None,
-                                    "runs": runs, "datasets": table})
-    (out / "fig2.md").write_text(markdown_table(table, args.budget, args.seeds))
+                                    "shake_turn_limit": args.shake_turn_limit, "runs": runs, "datasets": table})
+    bound = ("" if args.shake_turn_limit >= 180.0 else f"Every run's shake test, in both engines, also asked that the "
+             f"object never turned more than {args.shake_turn_limit:g} degrees in the hand (--shake-turn-limit).\n\n")
+    (out / "fig2.md").write_text(bound + markdown_table(table, args.budget, args.seeds))
     _plot(table, out / "fig2.png")
     print((out / "fig2.md").read_text())
     return 0

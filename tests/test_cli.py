@@ -130,9 +130,10 @@ def test_evaluate_of_a_run_uses_its_placement_difficulty_and_design_space(tmp_pa
     assert data["placement"] == "com" and data["difficulty"] == 0.5
     assert data["design_space"]["mirrored"] is True and data["datasets"]["bench"]["trials"] == 4
     # Flags given on the command line win over the run's.
-    assert main([*argv, "--difficulty", "0.25", "--placement", "extent"]) == 0
+    assert data["shake_turn_limit"] == 180.0
+    assert main([*argv, "--difficulty", "0.25", "--placement", "extent", "--shake-turn-limit", "30"]) == 0
     data = json.loads(out.read_text())
-    assert data["placement"] == "extent" and data["difficulty"] == 0.25
+    assert data["placement"] == "extent" and data["difficulty"] == 0.25 and data["shake_turn_limit"] == 30.0
     assert "trial" in capsys.readouterr().err  # the progress bar
 
 

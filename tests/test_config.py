@@ -48,3 +48,15 @@ def test_toml_round_trip(tmp_path):
     (tmp_path / "bad.toml").write_text("x = = 1")
     with pytest.raises(ValueError, match="not valid TOML"):
         read_toml(tmp_path / "bad.toml")
+
+
+def test_shake_turn_limit():
+    import math
+
+    from wgripper.config import TrialConfig
+
+    assert TrialConfig().shake_turn_limit == 180.0 and TrialConfig().shake_turn_cos == 0.0
+    assert TrialConfig(shake_turn_limit=30.0).shake_turn_cos == pytest.approx(math.cos(math.radians(15.0)))
+    for bad in (-1.0, 181.0, float("nan")):
+        with pytest.raises(ValueError, match="shake_turn_limit"):
+            TrialConfig(shake_turn_limit=bad)

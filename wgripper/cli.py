@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="shake speed d [m/s] (default: a run's target difficulty D, else 1.0)")
     e.add_argument("--placement", default=None, choices=["com", "extent"],
                    help="object offset from its extent (v2) or centre of mass (v1) (default: a run's, else extent)")
+    e.add_argument("--shake-turn-limit", type=float, default=None, metavar="DEG",
+                   help="the shake test also asks that the object turned less than DEG degrees in the hand "
+                   "(default: a run's, else 180, no bound, as PROTOCOL v3)")
     e.add_argument("--preset", default=None, help="protocol preset, design or bench (default: a run's, else design)")
     e.add_argument("--gripper", default=None, help=f"{GRIPPER_HELP} (default: a run's, else generic)")
     e.add_argument("--seed", type=int, default=12345, help="trial seed; the default is one no design run uses, "
@@ -167,6 +170,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         overrides.update(gripper_overrides(gripper, get_preset(preset_name).trial.fit_clearance))
     if args.placement:
         overrides["placement"] = args.placement
+    if args.shake_turn_limit is not None:
+        overrides["shake_turn_limit"] = args.shake_turn_limit
     difficulty = difficulty if args.difficulty is None else args.difficulty
     preset = get_preset(preset_name, **overrides)
     names = list(BUILTIN) if args.dataset == "all" else [n for n in args.dataset.split(",") if n]
@@ -212,7 +217,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         bar.close()
     out = Path(args.out or "evaluate.json")
     write_json(out, {"design": str(args.design), "preset": preset.name, "placement": preset.trial.placement,
-                     "mu": preset.trial.mu, "grip_force": preset.trial.grip_force, "gripper": gripper.describe(),
+                     "shake_turn_limit": preset.trial.shake_turn_limit, "mu": preset.trial.mu, "grip_force": preset.trial.grip_force, "gripper": gripper.describe(),
                      "difficulty": difficulty, "split": args.split, "trials_per_object": args.trials,
                      "seed": args.seed, "protocol_version": PROTOCOL_VERSION, "design_space": space.describe(),
                      "datasets": table})

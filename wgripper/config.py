@@ -66,6 +66,11 @@ class TrialConfig:
     shake_radius: float = 0.04
     """After the shake the centre of mass must be within this distance of where it was relative to the
     pinch centre at the grasp test, t = 2.0 s (it moved less than this in the hand; PROTOCOL v3) [m]."""
+    shake_turn_limit: float = 180.0
+    """The shake test's bound on how far the object turned in the hand at any time from the grasp test
+    (t = 2.0 s) to the end (t = 3.0 s) [deg]; 180 sets none (PROTOCOL v3). A box that a pair of designed fingers holds
+    at one point each swings about the closing axis and can keep its centre within shake_radius while
+    turning 50 degrees (docs/protocol.md, "A turn bound for the shake test")."""
     fit_clearance: float = 0.005
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01
@@ -106,6 +111,15 @@ class TrialConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         for name in ("fit_clearance", "pose_offset", "torsion_length"):  # [m], zero allowed
             _check_range(name, getattr(self, name), 0.0, 1.0)
+        _check_range("shake_turn_limit", self.shake_turn_limit, 0.0, 180.0)
+
+    @property
+    def shake_turn_cos(self) -> float:
+        """cos(shake_turn_limit / 2): the shake test passes where |q(2.0 s) . q(t)| stayed at least this
+        for every t to the end (0 at 180 degrees, so every turn passes)."""
+        if self.shake_turn_limit >= 180.0:
+            return 0.0
+        return math.cos(math.radians(self.shake_turn_limit) / 2.0)
 
 
 @dataclass(frozen=True)

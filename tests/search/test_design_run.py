@@ -133,3 +133,18 @@ def test_run_on_ray_resumes_and_matches_the_local_run(tmp_path):
     run_design(on_ray, ray_dir, stop_after=1, evaluate=False)
     run_design(on_ray, ray_dir, resume=True, evaluate=False)
     assert _records(ray_dir) == _records(local)
+
+
+def test_a_runs_shake_turn_limit_reaches_its_protocol_and_its_config_file(tmp_path):
+    from wgripper.cli import _parser
+    from wgripper.search.cli import build_config
+
+    cfg = build_config(_parser().parse_args(["design", "--dataset", "boxes", "--shake-turn-limit", "30",
+                                             "--out", str(tmp_path / "r")]))
+    assert cfg.shake_turn_limit == 30.0 and cfg.protocol().trial.shake_turn_limit == 30.0
+    (tmp_path / "c.toml").write_text(cfg.to_toml())
+    assert DesignRunConfig.from_toml(tmp_path / "c.toml") == cfg
+    # The default is PROTOCOL v3's test, with no bound.
+    assert DesignRunConfig().protocol().trial.shake_turn_limit == 180.0
+    with pytest.raises(ValueError, match="shake_turn_limit"):
+        DesignRunConfig(shake_turn_limit=200.0)

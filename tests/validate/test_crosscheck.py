@@ -74,3 +74,23 @@ def test_a_run_of_another_protocol_version_is_refused(tmp_path):
         crosscheck_run(run, 2)
     with pytest.raises(FileNotFoundError, match="not a design run"):
         crosscheck_run(tmp_path / "missing", 2)
+
+
+def test_turn_in_hand_measures_rotation_from_the_grasp_test():
+    from scipy.spatial.transform import Rotation
+
+    from wgripper.validate.crosscheck import turn_in_hand
+
+    times = np.array([1.9, 2.0, 2.5, 3.0])
+    # Two trials: one turns 60 degrees about x and back to 10; one is still, then turns 25 about z.
+    angles = [[(5, "x"), (0, "x"), (60, "x"), (10, "x")], [(0, "z"), (0, "z"), (0, "z"), (25, "z")]]
+    base = Rotation.from_euler("y", 20, degrees=True)  # whatever the orientation at the grasp test
+    quat = np.stack([[(Rotation.from_euler(ax, a, degrees=True) * base).as_quat() for a, ax in trial]
+                     for trial in angles], axis=1)  # [4 times, 2 trials, 4]
+    quat[:, 1] *= -1.0  # q and -q are the same orientation
+    final, most, axis = turn_in_hand(times, quat)
+    np.testing.assert_allclose(final, [10.0, 25.0], atol=1e-6)
+    np.testing.assert_allclose(most, [60.0, 25.0], atol=1e-6)
+    np.testing.assert_allclose(np.abs(axis), [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], atol=1e-9)
+    with pytest.raises(ValueError, match="no sample at t = 2.0"):
+        turn_in_hand(times + 0.05, quat)

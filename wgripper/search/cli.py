@@ -56,6 +56,9 @@ def add_design_parser(sub) -> None:
     d.add_argument("--placement", default=None, choices=["com", "extent"],
                    help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) "
                    "(default: extent, or the --config file's)")
+    d.add_argument("--shake-turn-limit", type=float, default=None, metavar="DEG",
+                   help="the shake test also asks that the object turned less than DEG degrees in the hand "
+                   "(default: 180, no bound as in PROTOCOL v3, or the --config file's)")
     d.add_argument("--gripper", default=None, help=f"{GRIPPER_HELP} (default: generic, or the --config file's)")
     d.add_argument("--generations", type=int, default=None,
                    help="override the budget's generation count (default: the budget's)")
@@ -93,6 +96,8 @@ def build_config(args: argparse.Namespace):
         kw["executor"] = args.executor
     if args.placement is not None:
         kw["placement"] = args.placement
+    if args.shake_turn_limit is not None:
+        kw["shake_turn_limit"] = args.shake_turn_limit
     if args.gripper is not None:
         kw["gripper"] = args.gripper
     if args.address is not None:

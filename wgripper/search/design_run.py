@@ -201,6 +201,9 @@ class DesignRunConfig:
     """Protocol preset."""
     placement: str = "extent"
     """Where the object's offset is measured from: 'extent' (PROTOCOL v2) or 'com' (v1) (``TrialConfig.placement``)."""
+    shake_turn_limit: float = 180.0
+    """The shake test's bound on the object's turn in the hand [deg] (``TrialConfig.shake_turn_limit``); 180
+    sets none, as PROTOCOL v3 does."""
     gripper: str = "generic"
     """The gripper the fingers are for (``wgripper.gripper.presets.GRIPPERS``): its grip force and opening set
     the trials, and its mount the exported fingers. 'generic' is the protocol's own and changes nothing."""
@@ -244,11 +247,12 @@ class DesignRunConfig:
                              "U(0.1, 0.3) kg")
 
     def physics_overrides(self) -> dict:
-        """The TrialConfig and SimConfig fields this run sets on its preset: placement, friction ``mu`` where
+        """The TrialConfig and SimConfig fields this run sets on its preset: placement, the shake test's turn
+        bound, friction ``mu`` where
         given, mass bounds that keep a true-scale part's or a given mass unclamped, and the gripper's grip
         force, fit clearance and, for strong grippers, stiffer numerics (``gripper.presets.gripper_overrides``;
         none for 'generic')."""
-        over: dict = {"placement": self.placement,
+        over: dict = {"placement": self.placement, "shake_turn_limit": self.shake_turn_limit,
                       **gripper_overrides(get_gripper(self.gripper), PRESETS[self.preset].trial.fit_clearance)}
         if self.mu is not None:
             over["mu"] = self.mu

@@ -219,7 +219,7 @@ class TrialSimulator:
             self.world_stiffness, self.world_damping, self.world_slide_limit = z(), z(), z()
             self.world_finger_reach = z()
             self.world_hover_z, self.world_grasp_z, self.world_difficulty = z(), z(), z()
-            self.rest_z, self.grip_offset = z(), z(wp.vec3)
+            self.rest_z, self.grip_offset, self.grip_quat, self.turn_dot = z(), z(wp.vec3), z(wp.quat), z()
             self.grasp, self.shake, self.nonfinite = z(int), z(int), z(int)
             self.penetration, self.hold_penetration = z(), z()
         self.sums = ContactSums.zeros(n, self.device)
@@ -342,8 +342,8 @@ class TrialSimulator:
         hand0[:, 2] = per_trial(scenario.hover_z)
         for b in self.buffers:
             b.hand.assign(hand0)
-        for a in (self.rest_z, self.grip_offset, self.grasp, self.shake, self.nonfinite, self.penetration,
-                  self.hold_penetration):
+        for a in (self.rest_z, self.grip_offset, self.grip_quat, self.turn_dot, self.grasp, self.shake, self.nonfinite,
+                  self.penetration, self.hold_penetration):
             a.zero_()
         self.trial = trial
 
@@ -427,10 +427,10 @@ class TrialSimulator:
                 self.world_slide_limit, sums.slide_dv, sums.hand_force, sums.hand_implicit, buf_in.step,
                 buf_in.slide, buf_in.slide_vel, buf_in.hand, buf_in.hand_vel, sim.dt, trial.lift_height,
                 trial.shake_amplitude, trial.palm_mass + 2.0 * trial.finger_mass, sim.hand_kp, sim.hand_kv,
-                trial.hand_force_limit, trial.grasp_margin, trial.shake_radius, FINGER_DROP,
+                trial.hand_force_limit, trial.grasp_margin, trial.shake_radius, trial.shake_turn_cos, FINGER_DROP,
             ],
             outputs=[buf_out.step, buf_out.slide, buf_out.slide_vel, buf_out.hand, buf_out.hand_vel, self.rest_z,
-                     self.grip_offset, self.grasp, self.shake, self.nonfinite],
+                     self.grip_offset, self.grip_quat, self.turn_dot, self.grasp, self.shake, self.nonfinite],
             device=dev,
         )
 

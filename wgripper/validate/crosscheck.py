@@ -162,7 +162,7 @@ def crosscheck(
     report = {
         "objects": [g.summary() for g in geometries],
         "object_count": len(objects), "trials_per_object": int(trials), "seed": seed,
-        "difficulty": difficulty, "preset": p.name,
+        "difficulty": difficulty, "preset": p.name, "shake_turn_limit": p.trial.shake_turn_limit,
         "trials": rows,
         "agreement": {k: _agreement(wg[k]["grasp"], wg[k]["shake"], mj[k]["grasp"], mj[k]["shake"]) for k in DESIGNS},
         "success": {"wgripper": {k: table(wg[k]) for k in DESIGNS}, "mujoco": {k: table(mj[k]) for k in DESIGNS}},
@@ -230,16 +230,22 @@ def split_objects(cfg, split: str, max_objects: int | None = None) -> list[Prepa
 
 
 def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = None,
-                   difficulty: float | None = None, max_objects: int | None = None, **kwargs) -> dict:
+                   difficulty: float | None = None, max_objects: int | None = None,
+                   protocol_overrides: dict | None = None, **kwargs) -> dict:
     """``crosscheck`` of a finished design run's best design on the trials ``design_run.reevaluate`` would
     draw: the run's config, best design, objects of ``split`` ('test', 'train' or 'all'), target difficulty
     and held-out seed (``design_run.heldout_seed``, unless ``seed`` is given). A run made under another
-    protocol version is refused. ``kwargs`` go to ``crosscheck``. The report also names the run, its
-    dataset and the split."""
+    protocol version is refused. ``protocol_overrides`` (TrialConfig fields, e.g. ``shake_turn_limit``)
+    replace the run's in both engines. ``kwargs`` go to ``crosscheck``. The report also names the run, its
+    dataset, the split and the overrides."""
+    from ..config import get_preset
+
     cfg, u, space, objs, seed, difficulty = run_replay(run, trials, split=split, seed=seed, difficulty=difficulty,
                                                        max_objects=max_objects)
-    report = crosscheck(objs, u, trials, cfg.protocol(), difficulty, seed, space=space, **kwargs)
-    return {"run": str(run), "dataset": cfg.dataset, "split": split, **report}
+    overrides = dict(protocol_overrides or {})
+    preset = get_preset(cfg.preset, **{**cfg.physics_overrides(), **overrides})
+    report = crosscheck(objs, u, trials, preset, difficulty, seed, space=space, **kwargs)
+    return {"run": str(run), "dataset": cfg.dataset, "split": split, "protocol_overrides": overrides, **report}
 
 
 def run_replay(run, trials: int, *, split: str = "test", seed: int | None = None, difficulty: float | None = None,
@@ -258,3 +264,35 @@ def run_replay(run, trials: int, *, split: str = "test", seed: int | None = None
     seed = seed if seed is not None else heldout_seed(cfg, trials)
     difficulty = difficulty if difficulty is not None else cfg.curriculum.target
     return cfg, u, space, objs, seed, difficulty
+
+
+def turn_in_hand(times: np.ndarray, quat: np.ndarray,
+                 start: float = 2.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How far an object turned from its orientation at ``start`` (the grasp test): (at the last time [deg],
+    the most at any time from ``start`` on [deg], the world axis of that largest turn [unit]). The hand
+    does not rotate, so this is its turn in the hand; ``TrialConfig.shake_turn_limit`` bounds the most.
+
+    times: [n] s, recorded trajectory times (``run_trials`` / ``run_mujoco_trials`` with record_every);
+    quat: [n, ..., 4] orientations (x, y, z, w) at those times. Returns arrays of shape quat.shape[1:-1]
+    (the axis with a last dimension of 3; zero where the object did not turn).
+    """
+    times = np.asarray(times, dtype=float)
+    quat = np.asarray(quat, dtype=float)
+    if quat.ndim < 2 or quat.shape[0] != times.shape[0] or quat.shape[-1] != 4:
+        raise ValueError(f"quat must have shape [{times.shape[0]}, ..., 4], got {quat.shape}")
+    i0 = int(np.argmin(np.abs(times - start)))
+    if abs(times[i0] - start) > 1e-6:
+        raise ValueError(f"the trajectory has no sample at t = {start} s (nearest {times[i0]:.4f} s)")
+    q = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    # The angle between two unit quaternions q0, q is 2 acos |q0 . q|.
+    dot = np.abs(np.sum(q[i0:] * q[i0], axis=-1)).clip(0.0, 1.0)
+    turn = np.degrees(2.0 * np.arccos(dot))
+    j = turn.argmax(axis=0)
+    q_most = np.take_along_axis(q[i0:], j[None, ..., None], axis=0)[0]
+    # The relative rotation q_most * conj(q0), its vector part along the world axis of the turn.
+    x0, x1 = -q[i0][..., :3], q_most[..., :3]
+    w0, w1 = q[i0][..., 3:], q_most[..., 3:]
+    vec = w1 * x0 + w0 * x1 + np.cross(x1, x0)
+    norm = np.linalg.norm(vec, axis=-1, keepdims=True)
+    axis = np.where(norm > 1e-12, vec / np.maximum(norm, 1e-12), 0.0)
+    return turn[-1], turn.max(axis=0), axis

@@ -30,7 +30,8 @@ The model, per environment (``SPACING`` apart along x, many environments in one 
 - **labels** as wgripper: rest height = COM z at t = 0.2 s; grasp at t = 2.0 s if COM z > rest +
   grasp_margin; shake at t = 3.0 s if grasp, still lifted and the object moved less than shake_radius in
   the hand since t = 2.0 s: |(COM - pinch) - (COM - pinch at t = 2.0)| < shake_radius (PROTOCOL v3), with
-  pinch the actual palm position minus (0, 0, FINGER_DROP).
+  pinch the actual palm position minus (0, 0, FINGER_DROP); where ``TrialConfig.shake_turn_limit`` is set, the
+  object must also never have turned by more than it since t = 2.0 s.
 
 Timing note: control targets are the schedule at the end of each MuJoCo step, t = (k + 1) dt for step k.
 """
@@ -705,12 +706,18 @@ def run_mujoco_trials(
         pen = np.zeros(len(envs))
         ctrl = d.ctrl
         rest = qpos_grasp = None
+        # The shake test's turn bound: the least |q_grasp . q| of each object from the grasp test on.
+        bound_turn = trial.shake_turn_cos > 0.0
+        quat_idx = qo[:, None] + np.arange(3, 7)
+        turn_dot = np.ones(len(envs))
         for i in range(steps):
             ctrl[:] = U[i]
             mujoco.mj_step(m, d)
             if i + 1 == k_rest:
                 rest = d.qpos[qo + 2].copy()
-            elif i + 1 == k_grasp:
+            elif i + 1 > k_grasp and bound_turn:
+                turn_dot = np.minimum(turn_dot, np.abs(np.sum(d.qpos[quat_idx] * qpos_grasp[quat_idx], axis=1)))
+            if i + 1 == k_grasp:
                 qpos_grasp = d.qpos.copy()
                 if record_every and d.ncon:
                     _grasp_contacts(d, geom_env, geom_kind, geom_finger, envs, con_count, con_extent)
@@ -743,9 +750,11 @@ def run_mujoco_trials(
             g = bool(com_g[2] > rest[env_i] + trial.grasp_margin)
             lifted = com[2] > rest[env_i] + trial.grasp_margin
             grasp[o, k] = g
-            # PROTOCOL v3: moved less than shake_radius in the hand since the grasp test (t = 2.0).
+            # PROTOCOL v3: moved less than shake_radius in the hand since the grasp test (t = 2.0), and
+            # never turned by more than shake_turn_limit since (the hand does not rotate; 180: no bound).
             moved = (com - pinch) - (com_g - (ex[env_i], 0.0, 0.0) - pinch_g)
-            shake[o, k] = g and lifted and bool(np.linalg.norm(moved) < trial.shake_radius)
+            turned_ok = not bound_turn or turn_dot[env_i] >= trial.shake_turn_cos
+            shake[o, k] = g and lifted and bool(np.linalg.norm(moved) < trial.shake_radius) and turned_ok
             out["rest_z"][o, k] = rest[env_i]
             out["final_slide"][o, k] = d.qpos[env.qpos_finger[0]]
             out["hold_penetration"][o, k] = max(0.0, pen[env_i])
