@@ -16,8 +16,8 @@ def add_design_parser(sub) -> None:
     d = sub.add_parser("design", help="design run: CMA-ES with the automated curriculum, or the learned model",
                        formatter_class=HelpFormatter)
     src = d.add_mutually_exclusive_group()
-    src.add_argument("--dataset", default=None, help="built-in dataset (default: boxes, where flat fingers drop most "
-                     "shakes; or the --config file's)")
+    src.add_argument("--dataset", default=None, help="built-in dataset (default: adversarial, where designed fingers "
+                     "beat flat ones in MuJoCo too; or the --config file's)")
     src.add_argument("--objects", default=None, help="a folder of meshes to design for, instead of --dataset "
                      "(default: none)")
     d.add_argument("--units", default=None, choices=["mm", "m"],
