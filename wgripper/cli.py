@@ -217,7 +217,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         bar.close()
     out = Path(args.out or "evaluate.json")
     write_json(out, {"design": str(args.design), "preset": preset.name, "placement": preset.trial.placement,
-                     "shake_turn_limit": preset.trial.shake_turn_limit, "mu": preset.trial.mu, "grip_force": preset.trial.grip_force, "gripper": gripper.describe(),
+                     "shake_turn_limit": preset.trial.shake_turn_limit, "mu": preset.trial.mu,
+                     "grip_force": preset.trial.grip_force, "gripper": gripper.describe(),
                      "difficulty": difficulty, "split": args.split, "trials_per_object": args.trials,
                      "seed": args.seed, "protocol_version": PROTOCOL_VERSION, "design_space": space.describe(),
                      "datasets": table})
