@@ -22,7 +22,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 
-def _inputs(args):
+def _inputs(args, protocol_overrides: dict):
     """With --dataset: (objects, design vector, design space, preset, difficulty, seed, source description)."""
     from wgripper.config import get_preset
     from wgripper.gripper.io import load_design
@@ -34,8 +34,7 @@ def _inputs(args):
     objs = load_dataset(args.dataset, count=args.count).subset(args.split).objects
     seed = args.seed if args.seed is not None else 0
     difficulty = args.difficulty if args.difficulty is not None else 1.0
-    preset = get_preset(args.preset, **({} if args.shake_turn_limit is None
-                                        else {"shake_turn_limit": args.shake_turn_limit}))
+    preset = get_preset(args.preset, **protocol_overrides)
     source = {"dataset": args.dataset, "split": args.split, "count": args.count, "design": str(args.design)}
     if args.max_objects:
         objs = objs[: args.max_objects]
@@ -81,9 +80,9 @@ def main(argv=None) -> int:
 
     common = dict(nudge=args.nudge, nudge_angle=args.nudge_angle, resamples=args.resamples,
                   envs_per_model=args.envs, device=args.device, progress_fn=stage_bars())
+    over = {} if args.shake_turn_limit is None else {"shake_turn_limit": args.shake_turn_limit}
     if args.run:
         try:
-            over = {} if args.shake_turn_limit is None else {"shake_turn_limit": args.shake_turn_limit}
             report = crosscheck_run(args.run, args.trials, split=args.split, seed=args.seed,
                                     difficulty=args.difficulty, max_objects=args.max_objects,
                                     protocol_overrides=over, **common)
@@ -91,7 +90,7 @@ def main(argv=None) -> int:
             raise SystemExit(f"--run: {e}") from None
         source = {}
     else:
-        objs, u, space, preset, difficulty, seed, source = _inputs(args)
+        objs, u, space, preset, difficulty, seed, source = _inputs(args, over)
         report = crosscheck(objs, u, args.trials, preset, difficulty, seed, space=space, **common)
     out = {
         "command": " ".join(["python", "scripts/crosscheck_mujoco.py"] + (argv if argv is not None else sys.argv[1:])),

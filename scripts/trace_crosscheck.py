@@ -40,7 +40,7 @@ def _turned(shake, end, most, axis) -> dict:
             f"axis_of_turns_past_{TURN:g}_deg (median |x|, |y|, |z|)":
                 np.round(np.median(np.abs(axis[past]), axis=0), 3).tolist() if past.any() else None,
             f"turned_more_than_{TURN:g}_deg_at_the_end": int((shake & (end > TURN)).sum()),
-            f"turned_more_than_{TURN:g}_deg_at_some_time": int((shake & (most > TURN)).sum()),
+            f"turned_more_than_{TURN:g}_deg_at_some_time": int(past.sum()),
             "median_turn_deg (end, most)": [float(np.median(end[shake])), float(np.median(most[shake]))] if n else None}
 
 

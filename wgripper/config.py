@@ -68,9 +68,9 @@ class TrialConfig:
     pinch centre at the grasp test, t = 2.0 s (it moved less than this in the hand; PROTOCOL v3) [m]."""
     shake_turn_limit: float = 180.0
     """The shake test's bound on how far the object turned in the hand at any time from the grasp test
-    (t = 2.0 s) to the end (t = 3.0 s) [deg]; 180 sets none (PROTOCOL v3). A box that a pair of designed fingers holds
-    at one point each swings about the closing axis and can keep its centre within shake_radius while
-    turning 50 degrees (docs/protocol.md, "A turn bound for the shake test")."""
+    (t = 2.0 s) to the end (t = 3.0 s) [deg]; 180 sets none (PROTOCOL v3). A box that a pair of designed
+    fingers holds at one short line each swings about the closing axis and can keep its centre within
+    shake_radius while turning 50 degrees (docs/protocol.md, "Success": "A turn bound on the shake test")."""
     fit_clearance: float = 0.005
     """A pose is redrawn if its width at grasp height exceeds the neutral gap minus this [m]."""
     pose_offset: float = 0.01

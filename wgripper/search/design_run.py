@@ -182,8 +182,8 @@ class DesignRunConfig:
     """Built-in dataset name or a folder of meshes. The default is the one set where design matters in
     both engines under PROTOCOL v3 (contact v3.1): flat fingers score 0.68-0.70 on its held-out objects in
     MuJoCo, and default-budget ES fingers gain +0.05 to +0.08 there, 3 seeds (README, "Contact v3.1").
-    Flat fingers keep 93-99% of the boxes, the earlier default, through the shake, and what designs
-    gain on them in wgripper MuJoCo does not show; fruits, the first default, score 0.99."""
+    Flat fingers keep 93-99% of the boxes, the earlier default, through the shake, and MuJoCo does not
+    show what designs gain on them in wgripper; fruits, the first default, score 0.99."""
     units: str = NORMALISED
     """How a folder's meshes are scaled: 'normalised' (docs/protocol.md, "Objects": each mesh rescaled to
     fit the gripper, as for the built-in families), or 'mm' / 'm' (true scale: the mesh coordinates are in

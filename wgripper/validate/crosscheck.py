@@ -243,7 +243,7 @@ def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = 
     cfg, u, space, objs, seed, difficulty = run_replay(run, trials, split=split, seed=seed, difficulty=difficulty,
                                                        max_objects=max_objects)
     overrides = dict(protocol_overrides or {})
-    preset = get_preset(cfg.preset, **{**cfg.physics_overrides(), **overrides})
+    preset = get_preset(cfg.protocol(), **overrides)
     report = crosscheck(objs, u, trials, preset, difficulty, seed, space=space, **kwargs)
     return {"run": str(run), "dataset": cfg.dataset, "split": split, "protocol_overrides": overrides, **report}
 
