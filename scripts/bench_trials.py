@@ -50,6 +50,25 @@ def _preset(args):
     return get_preset(args.preset, **over)
 
 
+def _kernel_options(args) -> None:
+    """--opt-level: the optimisation level Warp compiles our kernel modules with (its CPU default is 2)."""
+    if args.opt_level is None:
+        return
+    import warp as wp
+
+    from wgripper.kernels import contact_solve, finger_contact, finger_field, finger_surface, hand_schedule, object_sdf
+
+    for module in (contact_solve, finger_contact, finger_field, finger_surface, hand_schedule, object_sdf):
+        wp.set_module_options({"optimization_level": args.opt_level}, module=module)
+
+
+def _digest(res) -> str:
+    """A short hash of a batch's final object poses: equal digests mean bit-identical trials."""
+    import hashlib
+
+    return hashlib.sha1(res.final_position.tobytes() + res.final_quat.tobytes()).hexdigest()[:12]
+
+
 def _run_once(args, objects, trials_total: int, seed: int, device: str | None):
     import numpy as np
 
@@ -65,6 +84,7 @@ def _worker(args, trials: int, barrier, queue, seed: int) -> None:
     from wgripper.util import quiet_warp
 
     quiet_warp()
+    _kernel_options(args)
     objects = _objects(args)
     _run_once(args, objects, trials, seed + 99, args.device)  # warm-up: compile, build model
     barrier.wait()
@@ -108,6 +128,7 @@ def bench_single(args) -> dict:
     from wgripper.util import quiet_warp
 
     quiet_warp()
+    _kernel_options(args)
     objects = _objects(args)
     _run_once(args, objects, args.trials, 999, args.device)
     rates, results = [], []
@@ -141,6 +162,7 @@ def bench_single(args) -> dict:
         "shake": float(all_shake.mean()),
         "shake_by_difficulty": shake_by_d,
         "trials_measured": int(all_grasp.size),
+        "final_pose_digest": _digest(res),
         "nonfinite_worlds": int(sum(r.nonfinite.sum() for r in results)),
         "per_object": per_object,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -192,6 +214,8 @@ def main(argv=None) -> int:
     p.add_argument("--mujoco", action="store_true", help="also measure MuJoCo on bench trials (needs mujoco)")
     p.add_argument("--mujoco-trials", type=int, default=None, help="MuJoCo trials (default: --trials)")
     p.add_argument("--mujoco-envs", type=int, default=16, help="MuJoCo trials per model ('multi' mode)")
+    p.add_argument("--opt-level", type=int, default=None, choices=[0, 1, 2, 3],
+                   help="compile our Warp kernels at this optimisation level (default: Warp's, 2 on the CPU)")
     args = p.parse_args(argv)
 
     meta = {
@@ -200,7 +224,7 @@ def main(argv=None) -> int:
         "machine": f"{platform.machine()} {platform.processor() or ''} {mp.cpu_count()} cores".strip(),
         "device": args.device or "cpu",
         "preset": args.preset, "dataset": args.dataset, "grip_force": args.grip_force,
-        "processes": args.processes, "repeat": args.repeat,
+        "processes": args.processes, "repeat": args.repeat, "opt_level": args.opt_level,
     }
     if args.sweep:
         rows = []
@@ -209,6 +233,8 @@ def main(argv=None) -> int:
                    "--dataset", args.dataset, "--count", str(args.count), "--seed", str(args.seed)]
             if args.device:
                 cmd += ["--device", args.device]
+            if args.opt_level is not None:
+                cmd += ["--opt-level", str(args.opt_level)]
             out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
             r = json.loads(out)
             rows.append({k: r[k] for k in ("world_count", "trials_per_s", "trials_per_s_runs", "peak_rss_mb", "grasp", "shake")})

@@ -9,6 +9,11 @@ difference of their designed scores, (grasp + shake) / 2, is paired. Prints JSON
 score minus B's in wgripper and in MuJoCo, each with a 95% bootstrap interval over test objects (trials
 nested); and all seeds together, each object's trials of every seed pooled, resampled by object
 (``wgripper.search.reports.compare_designs``).
+
+--a-report / --b-report read another report of the run folder instead, for instance the design that
+``wgripper reference`` kept against the run's own best design, on the same held-out trials:
+
+    python scripts/compare_methods.py runs/fig2c adversarial es es --a-report reference_heldout.json
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ def main(argv=None) -> int:
     p.add_argument("a", help="method A (es, cl, gen, es-gen, es-6)")
     p.add_argument("b", help="method B")
     p.add_argument("--seeds", default="0,1,2")
+    p.add_argument("--a-report", default="crosscheck.json", help="A's report in its run folder (default: %(default)s)")
+    p.add_argument("--b-report", default="crosscheck.json", help="B's report in its run folder (default: %(default)s)")
     args = p.parse_args(argv)
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
@@ -36,17 +43,18 @@ def main(argv=None) -> int:
     pairs = {}
     for seed in seeds:
         reps = []
-        for m in (args.a, args.b):
-            path = args.out / f"{Path(args.dataset).name}-{m}-s{seed}" / "crosscheck.json"
+        for m, name in ((args.a, args.a_report), (args.b, args.b_report)):
+            path = args.out / f"{Path(args.dataset).name}-{m}-s{seed}" / name
             if not path.is_file():
-                p.error(f"{path} does not exist (run reproduce_fig2.py --mujoco for it first)")
+                p.error(f"{path} does not exist (run reproduce_fig2.py --mujoco, or wgripper reference, for it first)")
             reps.append(json.loads(path.read_text()))
         pairs[seed] = tuple(reps)
     try:
         report = compare_designs(pairs)
     except ValueError as exc:
         p.error(str(exc))
-    json.dump({"a": args.a, "b": args.b, "dataset": args.dataset, "seeds": seeds, **report}, sys.stdout, indent=1)
+    json.dump({"a": args.a, "b": args.b, "a_report": args.a_report, "b_report": args.b_report,
+               "dataset": args.dataset, "seeds": seeds, **report}, sys.stdout, indent=1)
     print()
     return 0
 

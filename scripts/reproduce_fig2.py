@@ -19,7 +19,11 @@ Each (dataset, method, seed) is a full design run in OUT/<dataset>-<method>-s<se
 last path component); finished runs are
 reused and interrupted ones resumed, so the script can be stopped and restarted. With --mujoco every
 run's best design is also replayed on its own held-out trials in MuJoCo (OUT/<run>/crosscheck.json,
-reused when present), and its MuJoCo gain goes beside the wgripper gain.
+reused when present), and its MuJoCo gain goes beside the wgripper gain. With --reference too, each
+run's design is also chosen as `wgripper reference` chooses it: among the designs the search passed
+through, in MuJoCo, on training objects (flat fingers unless one gains there with an interval above zero;
+OUT/<run>/reference_*.json), and that design's held-out gains in both engines, on the same trials, get a
+row of their own.
 
 What it reports (OUT/fig2.json, OUT/fig2.md, OUT/fig2.png), all on held-out test objects at d = D:
 - per run: neutral and designed success and the paired gain, each with a 95% interval that resamples
@@ -75,10 +79,15 @@ def main(argv=None) -> int:
     p.add_argument("--eval-trials", type=int, default=0,
                    help="re-evaluate finished runs with this many new trials per test object (0 = the runs' own)")
     p.add_argument("--mujoco", action="store_true", help="replay every run's held-out trials in MuJoCo too")
+    p.add_argument("--reference", action="store_true",
+                   help="with --mujoco: also keep each run's design as `wgripper reference` chooses it (in MuJoCo, on "
+                   "training objects) and judge it on the same held-out trials in both engines")
     p.add_argument("--shake-turn-limit", type=float, default=180.0, metavar="DEG",
                    help="every run's shake test also asks that the object turned less than DEG degrees in the hand, "
                    "in both engines (default: 180, no bound, as PROTOCOL v3)")
     args = p.parse_args(argv)
+    if args.reference and not args.mujoco:
+        p.error("--reference needs --mujoco")
     methods = [m for m in args.methods.split(",") if m]
     if not methods or set(methods) - set(METHODS):
         p.error(f"--methods must be a comma-separated subset of {', '.join(METHODS)}, got {args.methods!r}")
@@ -114,9 +123,12 @@ def main(argv=None) -> int:
                 if args.eval_trials:
                     summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
                                "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
-                row = run_row(run, summary, method, args.mujoco, progress_fn=stage_bars())
+                row = run_row(run, summary, method, args.mujoco, progress_fn=stage_bars(), reference=args.reference)
                 runs[run.name] = {"dataset": name, "method": method, "seed": seed, **row}
                 mj = f", MuJoCo {row['mujoco_gain']['score']:+.3f}" if row.get("mujoco_gain") else ""
+                if row.get("reference"):
+                    mj += (f"; kept in MuJoCo: {row['reference']['chosen']}, MuJoCo "
+                           f"{row['reference']['mujoco_gain']['score']:+.3f}")
                 print(f"{run.name}: gain {row['gain']['score']:+.3f}{mj} ({time.time() - t0:.0f} s this call, "
                       f"{row['wall_s']:.0f} s of search)", flush=True)
     table = aggregate(runs, args.seeds, methods)

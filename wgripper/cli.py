@@ -82,11 +82,13 @@ def _parser() -> argparse.ArgumentParser:
 
     from .learn.cli import add_gen_parser
     from .refine.cli import add_refine_parser
+    from .validate.cli import add_reference_parser
 
     add_design_parser(sub)
     add_export_parser(sub)
     add_gen_parser(sub)
     add_refine_parser(sub)
+    add_reference_parser(sub)
 
     return p
 

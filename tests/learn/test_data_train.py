@@ -21,11 +21,18 @@ def test_dataset_columns_and_splits(small_dataset):
     n = len(data["grasp"])
     assert n == meta["rows"] == 8 * 10
     assert data["design"].shape == (n, 50) and data["object_points"].shape == (n, 128, 3)
-    assert set(np.unique(data["split"])) <= {"train", "new_gripper", "new_object", "new_both"}
+    assert set(np.unique(data["split"])) <= {"train", "new_gripper", "new_object", "new_both", "near_gripper"}
     assert {"train", "new_gripper", "new_object"} <= set(np.unique(data["split"]))
     # Held-out designs never appear in the train split.
     new = set(meta["new_designs"])
     assert not any(d in new for d in data["design_id"][data["split"] == "train"])
+    # Leak-free: every new-gripper design lies at least the stated distance from every training design.
+    rule = meta["split_rule"]
+    assert rule["distance"] == 1.0 and rule["least_distance_to_training"] >= 1.0
+    train_d = data["design"][data["split"] == "train"].astype(float)
+    new_d = data["design"][np.isin(data["split"], ["new_gripper", "new_both"])].astype(float)
+    gaps = np.linalg.norm(new_d[:, None] - train_d[None], axis=-1).min(1)
+    assert gaps.min() >= 1.0 - 1e-5
     from wgripper.config import PROTOCOL_VERSION
 
     saved = json.loads((out / "meta.json").read_text())
@@ -157,3 +164,46 @@ def test_train_config_refuses_bad_values_naming_the_field(kw, field):
 def test_dataset_config_refuses_bad_values_naming_the_field(kw, field):
     with pytest.raises(ValueError, match=field):
         DatasetConfig(**kw)
+
+
+def test_design_split_holds_out_whole_clusters_and_keeps_near_twins_out_of_every_split():
+    from wgripper.learn.data import assign_splits, design_split
+
+    rng = np.random.default_rng(0)
+    a = np.clip(0.2 + rng.normal(0, 0.02, (30, 50)), 0, 1)  # a tight cluster around 0.2 (neutral's, say)
+    b = np.clip(0.8 + rng.normal(0, 0.02, (30, 50)), 0, 1)  # another, far from it
+    designs = np.concatenate([a, b, b[:5]])  # repeated rows of a design are one design
+    known = np.zeros(len(designs), bool)
+    known[0] = True  # a's cluster is never held out
+    held, near, info = design_split(designs, 0.3, 1.0, 3.0, seed=0, known=known)
+    assert not held[:30].any() and held[30:].all() and not near.any()
+    assert info["designs"] == 60 and info["held_out_designs"] == 30 and info["clusters"] == 2
+    gaps = np.linalg.norm(b[:, None] - a[None], axis=-1).min(1)
+    assert info["least_distance_to_training"] == pytest.approx(gaps.min()) and gaps.min() > 1.0
+    split = assign_splits(held, near, np.arange(len(designs)) % 2 == 0)
+    assert set(split[:30]) == {"train", "new_object"} and set(split[30:]) == {"new_gripper", "new_both"}
+    # Clusters smaller than the spread of b: what is held out of b lies next to what is left of it, so
+    # it is near, kept out of training and of the tests; nothing is a new gripper.
+    held, near, info = design_split(designs, 0.3, 1.0, 0.05, seed=3, known=known)
+    assert held.any() and (near == held).all() and info["least_distance_to_training"] is None
+    assert set(assign_splits(held, near, np.ones(len(designs), bool))[held]) == {"near_gripper"}
+    with pytest.raises(ValueError, match="new_gripper_distance"):
+        design_split(designs, 0.3, -1.0, 3.0, seed=0)
+
+
+def test_resplit_keeps_every_row_and_label_and_records_the_rule(small_dataset, tmp_path):
+    from wgripper.learn.data import read_meta, resplit_dataset
+
+    out, _ = small_dataset
+    meta = resplit_dataset(out, tmp_path / "lf", fraction=0.3, distance=0.5, region=2.0, seed=1)
+    old, new = load_columns(out), load_columns(tmp_path / "lf")
+    for k in ("design", "object_points", "grasp", "shake", "difficulty"):
+        np.testing.assert_array_equal(old[k], new[k])
+    # Objects keep their split; only the design side moves.
+    kept = new["split"] != "near_gripper"
+    assert kept.sum() > 0 and (np.isin(old["split"], ["train", "new_gripper"])[kept]
+                               == np.isin(new["split"], ["train", "new_gripper"])[kept]).all()
+    assert read_meta(tmp_path / "lf")["split_rule"] == meta["split_rule"] and meta["resplit_from"] == str(out)
+    assert meta["config"]["new_gripper_distance"] == 0.5
+    held = set(meta["new_designs"])
+    assert not any(d in held for d in new["design_id"][new["split"] == "train"])

@@ -41,3 +41,22 @@ def test_seed_lists_are_checked():
     for bad, why in (("", "distinct"), ("0,0", "distinct"), ("a", "integers")):
         with pytest.raises(ValueError, match=why):
             fig2.parse_seeds(bad)
+
+
+def test_the_design_kept_in_mujoco_gets_its_own_row():
+    runs = {}
+    for seed, (chosen, mj) in enumerate((("flat", 0.0), ("generation 20", 0.09), ("final", 0.05))):
+        r = _run("es", seed, 0.03, 0.9, -0.05)
+        r["reference"] = {"chosen": chosen, "replay_gain": {"score": 0.0, "score_ci": [-0.01, 0.01]},
+                          "mujoco_gain": {"score": mj, "score_ci": [mj - 0.02 if mj else 0.0, mj + 0.02]}}
+        runs[f"s{seed}"] = r
+    table = fig2.aggregate(runs, [0, 1, 2], ["es"])["boxes"]["es"]
+    assert table["reference"]["chosen"] == ["flat", "generation 20", "final"]
+    assert table["reference"]["mujoco_gain"]["per_seed"] == [0.0, 0.09, 0.05]
+    assert table["reference"]["mujoco_gain_ci_excludes_zero"] == 2
+    md = fig2.markdown_table({"boxes": {"es": table}}, "default", [0, 1, 2])
+    assert ("| boxes | | ES, kept in MuJoCo (flat, generation 20, final) | | | | +0.000 [+0.000, +0.000] "
+            "| +0.047 [+0.000, +0.090] | 2/3 | | |") in md
+    # A table where one seed lacks the stage has no such row.
+    del runs["s2"]["reference"]
+    assert "reference" not in fig2.aggregate(runs, [0, 1, 2], ["es"])["boxes"]["es"]

@@ -25,8 +25,18 @@ def add_gen_parser(sub) -> None:
                    "the design preset)")
     d.add_argument("--seed", type=int, default=0, help="seed of the design pool, the held-out designs and the trials")
     d.add_argument("--workers", type=int, default=2, help="worker processes (one core each)")
+    _split_arguments(d)
     add_device_argument(d)
     d.set_defaults(func=cmd_dataset)
+
+    rs = gsub.add_parser("resplit", formatter_class=fmt,
+                         help="a dataset's rows again with the leak-free new-gripper split (nothing simulated)")
+    rs.add_argument("--data", required=True, help="dataset folder (from 'wgripper gen dataset')")
+    rs.add_argument("--out", required=True, help="new dataset folder")
+    rs.add_argument("--fraction", type=float, default=0.2, help="share of distinct designs held out")
+    rs.add_argument("--seed", type=int, default=0, help="seed of which design clusters are held out")
+    _split_arguments(rs)
+    rs.set_defaults(func=cmd_resplit)
 
     t = gsub.add_parser("train", help="train a GEN (or the DeepSets baseline)", formatter_class=fmt)
     t.add_argument("--data", required=True, help="dataset folder (from 'wgripper gen dataset')")
@@ -77,6 +87,26 @@ def parse_physics(text: str) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
+def _split_arguments(parser) -> None:
+    parser.add_argument("--new-gripper-distance", type=float, default=1.0,
+                        help="no new-gripper design within this L2 distance (normalised design units) of a training "
+                        "design; 0: the old random split, which let near-twins of training designs in")
+    parser.add_argument("--new-gripper-region", type=float, default=3.0,
+                        help="designs are held out in whole clusters of at most this diameter")
+
+
+def cmd_resplit(args) -> int:
+    from .data import resplit_dataset
+
+    if args.new_gripper_distance <= 0:
+        raise ValueError(f"--new-gripper-distance must be > 0 for a resplit, got {args.new_gripper_distance}")
+    meta = resplit_dataset(args.data, args.out, fraction=args.fraction, distance=args.new_gripper_distance,
+                           region=args.new_gripper_region, seed=args.seed)
+    print(json.dumps({"split_rule": meta["split_rule"], "label_rates": meta["label_rates"]}, indent=2))
+    print(f"wrote {meta['rows']} trials to {args.out}")
+    return 0
+
+
 def cmd_dataset(args) -> int:
     from tqdm import tqdm
 
@@ -87,7 +117,8 @@ def cmd_dataset(args) -> int:
     get_preset("design", **dict(physics))  # validate before simulating
     cfg = DatasetConfig(families=tuple(f for f in args.families.split(",") if f), designs=args.designs,
                         objects_per_family=args.objects_per_family, seed=args.seed, overrides=physics,
-                        logs_per_run=args.logs_per_run, workers=args.workers, device=args.device)
+                        logs_per_run=args.logs_per_run, workers=args.workers, device=args.device,
+                        new_gripper_distance=args.new_gripper_distance, new_gripper_region=args.new_gripper_region)
     bar = tqdm(total=1, desc="simulating", unit="trial")
 
     def progress(done, total):

@@ -48,6 +48,14 @@ class DatasetConfig:
     """Number of gripper designs (neutral, perturbations of run designs or of neutral, random)."""
     new_gripper_fraction: float = 0.2
     """Share of designs held out as 'new grippers'."""
+    new_gripper_distance: float = 1.0
+    """No 'new gripper' design lies within this distance (L2, normalised design units) of a design trained
+    on (``design_split``): held-out designs nearer than that are kept out of every split ('near_gripper').
+    0 restores the split of datasets made before 2026-12-15 (designs held out at random, logged rows
+    hashed), which put near-twins of training designs among the new grippers."""
+    new_gripper_region: float = 3.0
+    """Designs are held out in whole clusters of at most this diameter (complete linkage, the same
+    distance), so the new grippers are a region of design space, not scattered points between known ones."""
     difficulties: tuple[float, ...] = (0.0, 0.5, 1.0, 1.5)
     """Shake speeds; each (design, object) pair gets one, rotating over objects and designs."""
     object_points: int = 128
@@ -82,6 +90,7 @@ class DatasetConfig:
         f = self.new_gripper_fraction
         if not (isinstance(f, (int, float)) and 0.0 < f < 1.0):
             raise ValueError(f"new_gripper_fraction must be in (0, 1), got {f!r}")
+        check_split_distances(self.new_gripper_distance, self.new_gripper_region)
         if not self.difficulties:
             raise ValueError("difficulties must hold at least one shake speed [m/s]")
         for d in self.difficulties:
@@ -92,6 +101,106 @@ class DatasetConfig:
                 raise ValueError(f"design_list entries must be design indices in [0, {self.designs}), got {i!r}")
         get_preset(self.preset, **dict(self.overrides))  # an unknown preset or physics field fails here
         check_device("device", self.device)
+
+
+def check_split_distances(distance: float, region: float) -> None:
+    """The two distances of ``design_split``: distance >= 0 (0: the old random split), region > 0."""
+    if not (isinstance(distance, (int, float)) and np.isfinite(distance) and distance >= 0.0):
+        raise ValueError(f"new_gripper_distance must be a distance >= 0 in design units, got {distance!r}")
+    if not (isinstance(region, (int, float)) and np.isfinite(region) and region > 0.0):
+        raise ValueError(f"new_gripper_region must be a distance > 0 in design units, got {region!r}")
+
+
+SPLIT_NAMES = {(False, True): "train", (True, True): "new_gripper", (False, False): "new_object",
+               (True, False): "new_both"}
+"""Split of a row by (its design held out, its object a training object)."""
+
+
+def design_split(designs: np.ndarray, fraction: float, distance: float, region: float, seed: int,
+                 known: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Leak-free 'new gripper' rows: (held [N] bool, near [N] bool, a description), for rows with designs
+    [N, n] (normalised).
+
+    The distinct designs are clustered by complete linkage into clusters of diameter at most ``region``
+    (L2); whole clusters, in a seeded random order, are held out until they hold ``fraction`` of the
+    distinct designs. Clusters with a design of a ``known`` row (e.g. neutral's) are never held out. A
+    held-out design within ``distance`` of any design left in training is 'near': its rows are neither
+    trained on nor tested. So every new-gripper design lies at least ``distance`` from every training
+    design (the description reports the least such distance, and how many designs were near)."""
+    from scipy.cluster.hierarchy import fcluster, linkage
+    from scipy.spatial import cKDTree
+
+    designs = np.asarray(designs, dtype=np.float64)
+    check_split_distances(distance, region)
+    # Logs hold float32 designs: rows equal to 6 decimals are one design.
+    unique, inverse = np.unique(designs.round(6), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    if len(unique) < 2:
+        raise ValueError("design_split needs at least two distinct designs")
+    labels = fcluster(linkage(unique, method="complete"), t=region, criterion="distance")
+    keep = set(labels[inverse[known]]) if known is not None and known.any() else set()
+    held_design = np.zeros(len(unique), dtype=bool)
+    for c in np.random.default_rng(seed).permutation(np.unique(labels)):
+        if held_design.sum() >= fraction * len(unique):
+            break
+        if c not in keep:
+            held_design |= labels == c
+    near_design = np.zeros(len(unique), dtype=bool)
+    least = None
+    if held_design.any() and (~held_design).any():
+        gap, _ = cKDTree(unique[~held_design]).query(unique[held_design])
+        near_design[np.nonzero(held_design)[0][gap < distance]] = True
+        far = gap[gap >= distance]
+        least = float(far.min()) if len(far) else None
+    info = {"rule": "whole design clusters held out; no new-gripper design within `distance` of a training design",
+            "distance": float(distance), "region": float(region), "metric": "L2, normalised design units",
+            "fraction": float(fraction), "seed": int(seed), "designs": int(len(unique)),
+            "clusters": int(len(np.unique(labels))), "held_out_designs": int(held_design.sum()),
+            "near_designs": int(near_design.sum()), "least_distance_to_training": least}
+    return held_design[inverse], near_design[inverse], info
+
+
+def assign_splits(held: np.ndarray, near: np.ndarray, object_known: np.ndarray) -> np.ndarray:
+    """Row splits from ``design_split``'s flags and whether each row's object is a training object."""
+    out = np.array([SPLIT_NAMES[(bool(h), bool(k))] for h, k in zip(held, object_known)], dtype=object)
+    out[near] = "near_gripper"
+    return out.astype(str)
+
+
+def resplit_dataset(data: str | Path, out: str | Path, *, fraction: float = 0.2, distance: float = 1.0,
+                    region: float = 3.0, seed: int = 0) -> dict:
+    """A dataset's rows again, in ``out``, with the leak-free split of ``design_split`` (labels, designs and
+    clouds unchanged, so nothing is simulated); meta.json records the rule and where the rows came from.
+    Objects keep their split: a row's object is a training object where its old split was 'train' or
+    'new_gripper'."""
+    src = Path(data)
+    meta = read_meta(src)
+    cols = load_columns(src)
+    provenance.require_current(dataset_version(src), f"GEN dataset {src}", "resplit a dataset of this version")
+    if not (isinstance(fraction, (int, float)) and 0.0 < fraction < 1.0):
+        raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
+    object_known = np.isin(cols["split"], ["train", "new_gripper"])
+    neutral = np.all(np.isclose(cols["design"], DesignSpace().neutral, atol=1e-6), axis=1)
+    held, near, info = design_split(cols["design"], fraction, distance, region, seed, known=neutral)
+    cols = {**cols, "split": assign_splits(held, near, object_known)}
+    out = Path(out)
+    write_columns(out / DATA_FILE, cols)
+    pool = np.asarray(meta["designs"], dtype=np.float64)
+    held_pool = {i for i, u in enumerate(pool)
+                 if held[np.all(np.isclose(cols["design"], u, atol=1e-6), axis=1)].any()}
+    new_meta = {**meta, "new_designs": sorted(held_pool), "split_rule": info, "resplit_from": str(src),
+                "label_rates": _label_rates(cols)}
+    new_meta["config"] = {**meta["config"], "new_gripper_fraction": float(fraction),
+                          "new_gripper_distance": float(distance), "new_gripper_region": float(region)}
+    write_json(out / META_FILE, new_meta)
+    return new_meta
+
+
+def _label_rates(arrays: dict) -> dict:
+    return {s: {"grasp": float(arrays["grasp"][arrays["split"] == s].mean()),
+                "shake": float(arrays["shake"][arrays["split"] == s].mean()),
+                "rows": int((arrays["split"] == s).sum())}
+            for s in ("train", "new_gripper", "new_object", "new_both", "near_gripper") if (arrays["split"] == s).any()}
 
 
 def _design_pool(cfg: DatasetConfig, space: DesignSpace, run_designs: list[np.ndarray]) -> np.ndarray:
@@ -178,6 +287,16 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
         n_logged = len(logged["grasp"])
     arrays = {k: np.asarray(v) for k, v in cols.items()}
     arrays["difficulty"] = arrays["difficulty"].astype(np.float32)
+    split_rule = None
+    if cfg.new_gripper_distance > 0:
+        # The leak-free split replaces the random one: whole design clusters held out, near-twins of
+        # training designs kept out of every split.
+        object_known = np.isin(arrays["split"], ["train", "new_gripper"])
+        neutral = arrays["design_id"] == 0
+        held, near, split_rule = design_split(arrays["design"], cfg.new_gripper_fraction, cfg.new_gripper_distance,
+                                              cfg.new_gripper_region, cfg.seed + 1, known=neutral)
+        arrays["split"] = assign_splits(held, near, object_known)
+        new_designs = {int(d) for d in np.unique(arrays["design_id"][held]) if d >= 0}
     write_columns(out / DATA_FILE, arrays)
     meta = {
         **provenance.record(space),
@@ -185,11 +304,8 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
         "physics": dict(cfg.overrides),
         "objects": [o.name for o in objects], "object_family": obj_family, "object_split": obj_split,
         "designs": designs.tolist(), "new_designs": sorted(new_designs), "runs": [str(r) for r in runs],
-        "rows": int(len(arrays["grasp"])), "logged_rows": n_logged,
-        "label_rates": {s: {"grasp": float(arrays["grasp"][arrays["split"] == s].mean()),
-                            "shake": float(arrays["shake"][arrays["split"] == s].mean()),
-                            "rows": int((arrays["split"] == s).sum())}
-                        for s in ("train", "new_gripper", "new_object", "new_both") if (arrays["split"] == s).any()},
+        "rows": int(len(arrays["grasp"])), "logged_rows": n_logged, "split_rule": split_rule,
+        "label_rates": _label_rates(arrays),
     }
     write_json(out / META_FILE, meta)
     return meta

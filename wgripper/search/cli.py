@@ -67,6 +67,9 @@ def add_design_parser(sub) -> None:
     d.add_argument("--no-robustness", action="store_true", help="skip judging both fingers at mu 0.3 / 0.8 and "
                    "0.7 / 1.3 x grip force after the held-out evaluation")
     d.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    d.add_argument("--reference", action="store_true", help="then choose the run's fingers in MuJoCo on its training "
+                   "objects and judge them on the held-out ones in both engines, as 'wgripper reference RUN' does "
+                   "(needs the 'validate' extra)")
     add_device_argument(d, default=None, note="cpu, or the --config file's")
     d.set_defaults(func=cmd_design)
 
@@ -143,6 +146,10 @@ def cmd_design(args: argparse.Namespace) -> int:
     from .design_run import run_design
 
     cfg = build_config(args)
+    if args.reference:
+        from ..validate.cli import check_mujoco
+
+        check_mujoco()  # before the search, not after it
     bar = tqdm(total=cfg.search.generations, desc=f"design {cfg.dataset}", unit="gen", dynamic_ncols=True,
                disable=cfg.method == "gen")  # the model's search reports stages of its own
     stages: dict[str, tqdm] = {}
@@ -185,9 +192,13 @@ def cmd_design(args: argparse.Namespace) -> int:
     spent = (f"{summary['generations']} generations" if summary["generations"]
              else f"the model's proposals and a {summary['simulated_trials']}-trial check")
     print(f"run directory: {args.out}  (wall {summary['wall_s']:.0f} s of search: {spent})")
+    if args.reference:
+        from ..validate.cli import reference_and_report
+
+        return reference_and_report(Path(args.out), heldout_trials=cfg.evaluation.trials_per_object, device=cfg.device)
     # A gain counts only if a reference engine shows it too (README, "Measured figures"): say how to check.
-    print("before printing these fingers, replay the held-out trials in MuJoCo (the 'validate' extra): "
-          f"python scripts/crosscheck_mujoco.py --run {args.out} --trials 8")
+    print("before printing these fingers, choose and check them in MuJoCo (the 'validate' extra): "
+          f"wgripper reference {args.out}")
     return 0
 
 

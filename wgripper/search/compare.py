@@ -36,10 +36,12 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=None) -> dict:
+def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=None, reference: bool = False) -> dict:
     """One run's figures: held-out success and gain, the training score of its best design, and (with
     ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing;
-    ``progress_fn(stage, done, total)`` follows its stages, ``validate.crosscheck``).
+    ``progress_fn(stage, done, total)`` follows its stages, ``validate.crosscheck``). With ``reference``
+    too, the design ``wgripper reference`` keeps (chosen in MuJoCo on training objects) judged on the same
+    held-out trials in both engines (``RUN/reference_heldout.json``, made when missing).
 
     The training score is ``best_design.json``'s, at D on every training object for runs whose file says
     so (``score_at``); older curriculum runs recorded a score at d < D there, so "selected" is only fair
@@ -64,7 +66,25 @@ def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=Non
         row["replay_gain"] = {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]}
         row["mujoco_gain"] = {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}
         row["agreement"] = {d: {k: cc["agreement"][d][k] for k in ("grasp", "shake")} for d in ("flat", "designed")}
+        if reference:
+            row["reference"] = reference_row(run, summary["trials_per_object"], progress_fn)
     return row
+
+
+def reference_row(run: Path, trials_per_object: int, progress_fn=None) -> dict:
+    """The kept design of ``wgripper reference`` on a run (``validate.select.reference_stage`` with its
+    defaults, run when ``RUN/reference_heldout.json`` is missing): its label and both engines' held-out
+    gains over flat fingers on the trials of ``RUN/crosscheck.json``."""
+    from ..validate.select import HELDOUT, reference_stage
+
+    path = run / HELDOUT
+    held = json.loads(path.read_text()) if path.is_file() else None
+    if held is None or held["trials_per_object"] != trials_per_object:
+        _, held = reference_stage(run, heldout_trials=trials_per_object, progress_fn=progress_fn)
+    g = held["gain"]
+    return {"chosen": held["reference_choice"],
+            "replay_gain": {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]},
+            "mujoco_gain": {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}}
 
 
 def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
@@ -100,6 +120,15 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
                 row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
                 row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
                 row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
+            if all("reference" in r for r in rs):
+                ref = [r["reference"] for r in rs]
+                row[method]["reference"] = {
+                    "chosen": [x["chosen"] for x in ref],
+                    "replay_gain": spread([x["replay_gain"]["score"] for x in ref]),
+                    "mujoco_gain": spread([x["mujoco_gain"]["score"] for x in ref]),
+                    "mujoco_gain_ci": [x["mujoco_gain"]["score_ci"] for x in ref],
+                    "mujoco_gain_ci_excludes_zero": sum(x["mujoco_gain"]["score_ci"][0] > 0 for x in ref),
+                }
         if all(m in by_method for m in SELECTABLE):
             picks = []
             for seed in seeds:
@@ -139,6 +168,11 @@ def markdown_table(table: dict, budget: str, seeds: list[int]) -> str:
             lines.append(f"| {name} | {r['neutral']['mean']:.3f} | {method.upper()} | {r['designed']['mean']:.3f} "
                          f"| {_fmt(r['gain'])} | {r['gain_ci_excludes_zero']}/{len(r['seeds'])} | {mj[0]} | {mj[1]} "
                          f"| {mj[2]} | {r['wall_s']['mean']:.0f} | {r['simulated_trials']['mean']:.0f} |")
+            if "reference" in r:
+                ref = r["reference"]
+                lines.append(f"| {name} | | {method.upper()}, kept in MuJoCo ({', '.join(ref['chosen'])}) | | | "
+                             f"| {_fmt(ref['replay_gain'])} | {_fmt(ref['mujoco_gain'])} "
+                             f"| {ref['mujoco_gain_ci_excludes_zero']}/{len(r['seeds'])} | | |")
         if "selected" in row:
             sel = row["selected"]
             mj = _fmt(sel["mujoco_gain"]) if "mujoco_gain" in sel else ""

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
@@ -44,8 +45,23 @@ def _agreement(g_a: np.ndarray, s_a: np.ndarray, g_b: np.ndarray, s_b: np.ndarra
     }
 
 
-def _labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
+def trial_labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
+    """Per-trial labels of one design, [objects, trials]: grasp, shake and their score (grasp + shake) / 2."""
     return {"grasp": grasp, "shake": shake, "score": (grasp.astype(float) + shake.astype(float)) / 2.0}
+
+
+def object_geometries(objects: Sequence[PreparedObject], progress_fn: Callable[[str, int, int], None] | None = None
+                      ) -> list:
+    """MuJoCo's representation of each object (``mujoco_ref.object_geometry``), with progress as stage
+    'object geometry' counted in objects."""
+    geometries = []
+    if progress_fn is not None:
+        progress_fn("object geometry", 0, len(objects))
+    for i, o in enumerate(objects):  # a coacd decomposition takes seconds per object (cached on disk)
+        geometries.append(object_geometry(o))
+        if progress_fn is not None:
+            progress_fn("object geometry", i + 1, len(objects))
+    return geometries
 
 
 def crosscheck(
@@ -110,16 +126,10 @@ def crosscheck(
     ours = run_trials(np.stack([vectors[k] for k in DESIGNS]), objects, int(trials), difficulty, p, seed=seed,
                       design_space=space, device=device, scenario=scenario)
     wg_wall = time.perf_counter() - t0
-    wg = {k: _labels(ours.grasp[i], ours.shake[i]) for i, k in enumerate(DESIGNS)}
+    wg = {k: trial_labels(ours.grasp[i], ours.shake[i]) for i, k in enumerate(DESIGNS)}
 
     t0 = time.perf_counter()
-    geometries = []
-    if progress_fn is not None:
-        progress_fn("object geometry", 0, len(objects))
-    for i, o in enumerate(objects):  # a coacd decomposition takes seconds per object (cached on disk)
-        geometries.append(object_geometry(o))
-        if progress_fn is not None:
-            progress_fn("object geometry", i + 1, len(objects))
+    geometries = object_geometries(objects, progress_fn)
     geometry_s = time.perf_counter() - t0
 
     def replay(sc: Scenario, tag: str) -> dict[str, MujocoTrials]:
@@ -133,16 +143,16 @@ def crosscheck(
         return out
 
     mj_runs = replay(scenario, "mujoco")
-    mj = {k: _labels(r.grasp, r.shake) for k, r in mj_runs.items()}
+    mj = {k: trial_labels(r.grasp, r.shake) for k, r in mj_runs.items()}
     nudged = wg_nudged = None
     if nudge > 0:
         nudged_scenario = nudge_scenario(scenario, nudge, nudge_angle, seed)
         nudged_runs = replay(nudged_scenario, "mujoco_nudged")
-        nudged = {k: _labels(r.grasp, r.shake) for k, r in nudged_runs.items()}
+        nudged = {k: trial_labels(r.grasp, r.shake) for k, r in nudged_runs.items()}
         # wgripper against itself on the same nudged poses: how far apart two runs of one engine are.
         ours_nudged = run_trials(np.stack([vectors[k] for k in DESIGNS]), objects, int(trials), difficulty, p,
                                  seed=seed, design_space=space, device=device, scenario=nudged_scenario)
-        wg_nudged = {k: _labels(ours_nudged.grasp[i], ours_nudged.shake[i]) for i, k in enumerate(DESIGNS)}
+        wg_nudged = {k: trial_labels(ours_nudged.grasp[i], ours_nudged.shake[i]) for i, k in enumerate(DESIGNS)}
 
     rows = []
     for o, obj in enumerate(objects):
@@ -231,21 +241,30 @@ def split_objects(cfg, split: str, max_objects: int | None = None) -> list[Prepa
 
 def crosscheck_run(run, trials: int, *, split: str = "test", seed: int | None = None,
                    difficulty: float | None = None, max_objects: int | None = None,
-                   protocol_overrides: dict | None = None, **kwargs) -> dict:
+                   protocol_overrides: dict | None = None, design: str | Path | None = None, **kwargs) -> dict:
     """``crosscheck`` of a finished design run's best design on the trials ``design_run.reevaluate`` would
     draw: the run's config, best design, objects of ``split`` ('test', 'train' or 'all'), target difficulty
     and held-out seed (``design_run.heldout_seed``, unless ``seed`` is given). A run made under another
     protocol version is refused. ``protocol_overrides`` (TrialConfig fields, e.g. ``shake_turn_limit``)
-    replace the run's in both engines. ``kwargs`` go to ``crosscheck``. The report also names the run, its
-    dataset, the split and the overrides."""
+    replace the run's in both engines. ``design``: another design file of the run's design space to judge
+    on those trials in place of its best design (e.g. ``RUN/reference_design.json``). ``kwargs`` go to
+    ``crosscheck``. The report also names the run, its dataset, the split, the design and the overrides."""
     from ..config import get_preset
+    from ..gripper.io import load_design
 
     cfg, u, space, objs, seed, difficulty = run_replay(run, trials, split=split, seed=seed, difficulty=difficulty,
                                                        max_objects=max_objects)
+    if design is not None:
+        u, other = load_design(design)
+        if other != space:
+            raise ValueError(f"design {design}: its design space ({other.describe()}) is not the run's "
+                             f"({space.describe()})")
     overrides = dict(protocol_overrides or {})
     preset = get_preset(cfg.protocol(), **overrides)
     report = crosscheck(objs, u, trials, preset, difficulty, seed, space=space, **kwargs)
-    return {"run": str(run), "dataset": cfg.dataset, "split": split, "protocol_overrides": overrides, **report}
+    return {"run": str(run), "dataset": cfg.dataset, "split": split,
+            "design": str(design) if design is not None else "best_design.json",
+            "protocol_overrides": overrides, **report}
 
 
 def run_replay(run, trials: int, *, split: str = "test", seed: int | None = None, difficulty: float | None = None,
