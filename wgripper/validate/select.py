@@ -172,10 +172,10 @@ def reference_stage(run: str | Path, *, trials: int = 8, max_objects: int | None
                     device: str | None = None, progress_fn: Callable[[str, int, int], None] | None = None
                     ) -> tuple[dict, dict | None]:
     """``reference_select`` on a run, written into it (``SELECTION``, ``REFERENCE_DESIGN``, the kept fingers
-    exported into ``REFERENCE_FINGERS``), then, unless
-    ``heldout_trials`` is 0, the kept design judged against flat fingers on the run's held-out trials in
-    both engines (``crosscheck_run``, the trials ``RUN/crosscheck.json`` replays at that many trials per
-    object), written as ``HELDOUT``. Returns (selection report, held-out report or None)."""
+    exported into ``REFERENCE_FINGERS``); then, unless ``heldout_trials`` is 0, the kept design judged
+    against flat fingers on the run's held-out trials in both engines (``crosscheck_run``: the trials
+    ``RUN/crosscheck.json`` replays at that many trials per object), written as ``HELDOUT``. Returns
+    (selection report, held-out report or None)."""
     from ..gripper.io import load_design, save_design
     from ..gripper.presets import get_gripper
     from ..search.design_run import export_run_fingers, load_run_config
@@ -186,7 +186,6 @@ def reference_stage(run: str | Path, *, trials: int = 8, max_objects: int | None
     _, space = load_design(run)
     report = reference_select(run, trials=trials, max_objects=max_objects, every=every, resamples=resamples,
                               envs_per_model=envs_per_model, device=device, progress_fn=progress_fn)
-    write_json(run / SELECTION, report)
     kept = report["candidates"].get(report["chosen"], {})
     save_design(run / REFERENCE_DESIGN, report["design"], space, selected_by="mujoco, training objects",
                 chosen=report["chosen"], generation=kept.get("generation"),
