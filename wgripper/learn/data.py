@@ -167,6 +167,18 @@ def assign_splits(held: np.ndarray, near: np.ndarray, object_known: np.ndarray) 
     return out.astype(str)
 
 
+def leak_free_split(arrays: dict, fraction: float, distance: float, region: float, seed: int
+                    ) -> tuple[np.ndarray, set[int], dict]:
+    """A dataset's columns split by ``design_split``, neutral (pool design 0) always known: (the new split
+    column, the pool designs held out, the rule's description). A row's object stays a training object
+    where its split was 'train' or 'new_gripper'."""
+    object_known = np.isin(arrays["split"], ["train", "new_gripper"])
+    held, near, info = design_split(arrays["design"], fraction, distance, region, seed,
+                                    known=arrays["design_id"] == 0)
+    new_designs = {int(d) for d in np.unique(arrays["design_id"][held]) if d >= 0}
+    return assign_splits(held, near, object_known), new_designs, info
+
+
 def resplit_dataset(data: str | Path, out: str | Path, *, fraction: float = 0.2, distance: float = 1.0,
                     region: float = 3.0, seed: int = 0) -> dict:
     """A dataset's rows again, in ``out``, with the leak-free split of ``design_split`` (labels, designs and
@@ -179,15 +191,10 @@ def resplit_dataset(data: str | Path, out: str | Path, *, fraction: float = 0.2,
     provenance.require_current(dataset_version(src), f"GEN dataset {src}", "resplit a dataset of this version")
     if not (isinstance(fraction, (int, float)) and 0.0 < fraction < 1.0):
         raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
-    object_known = np.isin(cols["split"], ["train", "new_gripper"])
-    neutral = np.all(np.isclose(cols["design"], DesignSpace().neutral, atol=1e-6), axis=1)
-    held, near, info = design_split(cols["design"], fraction, distance, region, seed, known=neutral)
-    cols = {**cols, "split": assign_splits(held, near, object_known)}
+    split, held_pool, info = leak_free_split(cols, fraction, distance, region, seed)
+    cols = {**cols, "split": split}
     out = Path(out)
     write_columns(out / DATA_FILE, cols)
-    pool = np.asarray(meta["designs"], dtype=np.float64)
-    held_pool = {i for i, u in enumerate(pool)
-                 if held[np.all(np.isclose(cols["design"], u, atol=1e-6), axis=1)].any()}
     new_meta = {**meta, "new_designs": sorted(held_pool), "split_rule": info, "resplit_from": str(src),
                 "label_rates": _label_rates(cols)}
     new_meta["config"] = {**meta["config"], "new_gripper_fraction": float(fraction),
@@ -291,12 +298,8 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     if cfg.new_gripper_distance > 0:
         # The leak-free split replaces the random one: whole design clusters held out, near-twins of
         # training designs kept out of every split.
-        object_known = np.isin(arrays["split"], ["train", "new_gripper"])
-        neutral = arrays["design_id"] == 0
-        held, near, split_rule = design_split(arrays["design"], cfg.new_gripper_fraction, cfg.new_gripper_distance,
-                                              cfg.new_gripper_region, cfg.seed + 1, known=neutral)
-        arrays["split"] = assign_splits(held, near, object_known)
-        new_designs = {int(d) for d in np.unique(arrays["design_id"][held]) if d >= 0}
+        arrays["split"], new_designs, split_rule = leak_free_split(
+            arrays, cfg.new_gripper_fraction, cfg.new_gripper_distance, cfg.new_gripper_region, cfg.seed + 1)
     write_columns(out / DATA_FILE, arrays)
     meta = {
         **provenance.record(space),

@@ -61,10 +61,8 @@ def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=Non
 
             cc = crosscheck_run(run, summary["trials_per_object"], progress_fn=progress_fn)
             write_json(path, cc)
-        g = cc["gain"]
         # The replay draws its own held-out trials (seed + trials per object): both engines' gains on them.
-        row["replay_gain"] = {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]}
-        row["mujoco_gain"] = {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}
+        row.update(engine_gains(cc["gain"]))
         row["agreement"] = {d: {k: cc["agreement"][d][k] for k in ("grasp", "shake")} for d in ("flat", "designed")}
         if reference:
             row["reference"] = reference_row(run, summary["trials_per_object"], progress_fn)
@@ -81,10 +79,13 @@ def reference_row(run: Path, trials_per_object: int, progress_fn=None) -> dict:
     held = json.loads(path.read_text()) if path.is_file() else None
     if held is None or held["trials_per_object"] != trials_per_object:
         _, held = reference_stage(run, heldout_trials=trials_per_object, progress_fn=progress_fn)
-    g = held["gain"]
-    return {"chosen": held["reference_choice"],
-            "replay_gain": {"score": g["wgripper"]["score"], "score_ci": g["wgripper"]["score_ci"]},
-            "mujoco_gain": {"score": g["mujoco"]["score"], "score_ci": g["mujoco"]["score_ci"]}}
+    return {"chosen": held["reference_choice"], **engine_gains(held["gain"])}
+
+
+def engine_gains(gain: dict) -> dict:
+    """A cross-check report's paired gains (its "gain"): wgripper's on the replayed trials and MuJoCo's."""
+    return {f"{key}_gain": {"score": gain[engine]["score"], "score_ci": gain[engine]["score_ci"]}
+            for key, engine in (("replay", "wgripper"), ("mujoco", "mujoco"))}
 
 
 def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
@@ -99,6 +100,13 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
     def spread(values):
         v = np.asarray(values, dtype=float)
         return {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max()), "per_seed": v.tolist()}
+
+    def replayed(rows):
+        """Both engines' gains on the replayed trials (``engine_gains``), over seeds."""
+        return {"replay_gain": spread([r["replay_gain"]["score"] for r in rows]),
+                "mujoco_gain": spread([r["mujoco_gain"]["score"] for r in rows]),
+                "mujoco_gain_ci": [r["mujoco_gain"]["score_ci"] for r in rows],
+                "mujoco_gain_ci_excludes_zero": sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rows)}
 
     out = {}
     for name, by_method in table.items():
@@ -116,19 +124,10 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
                 "simulated_trials": spread([r["simulated_trials"] for r in rs]),
             }
             if all("mujoco_gain" in r for r in rs):
-                row[method]["replay_gain"] = spread([r["replay_gain"]["score"] for r in rs])
-                row[method]["mujoco_gain"] = spread([r["mujoco_gain"]["score"] for r in rs])
-                row[method]["mujoco_gain_ci"] = [r["mujoco_gain"]["score_ci"] for r in rs]
-                row[method]["mujoco_gain_ci_excludes_zero"] = sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rs)
+                row[method].update(replayed(rs))
             if all("reference" in r for r in rs):
                 ref = [r["reference"] for r in rs]
-                row[method]["reference"] = {
-                    "chosen": [x["chosen"] for x in ref],
-                    "replay_gain": spread([x["replay_gain"]["score"] for x in ref]),
-                    "mujoco_gain": spread([x["mujoco_gain"]["score"] for x in ref]),
-                    "mujoco_gain_ci": [x["mujoco_gain"]["score_ci"] for x in ref],
-                    "mujoco_gain_ci_excludes_zero": sum(x["mujoco_gain"]["score_ci"][0] > 0 for x in ref),
-                }
+                row[method]["reference"] = {"chosen": [x["chosen"] for x in ref], **replayed(ref)}
         if all(m in by_method for m in SELECTABLE):
             picks = []
             for seed in seeds:
