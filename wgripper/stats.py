@@ -145,3 +145,87 @@ def bootstrap_over_objects(
     if x.ndim == 2:
         return float(m), float(lo), float(hi)
     return m, lo, hi
+
+
+def estimate_reliability(per_object: np.ndarray) -> tuple[np.ndarray, float]:
+    """How much of a vector estimate is signal, from its per-object values.
+
+    Args:
+        per_object: shape [n, objects]: each object's value of every coordinate (e.g. a finite-difference
+            gradient's per-object differences); the estimate is their mean over objects.
+
+    Returns:
+        (se [n], reliability): each coordinate's standard error over objects, and 1 - sum se^2 / |mean|^2,
+        the share of the estimate's squared norm that is not noise. Its square root is the cosine the
+        estimate can be expected to have with the true vector; at or below 0 the estimate is all noise.
+    """
+    x = np.asarray(per_object, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] < 2:
+        raise ValueError(f"per_object must have shape [n, objects] with at least 2 objects, got {x.shape}")
+    est = x.mean(axis=1)
+    se = x.std(axis=1, ddof=1) / np.sqrt(x.shape[1])
+    return se, float(1.0 - (se**2).sum() / max(float(est @ est), 1e-300))
+
+
+def cosine_interval(g: np.ndarray, per_object: np.ndarray, resamples: int = 2000, seed: int = 0,
+                    level: float = 0.95) -> tuple[float, float, float]:
+    """(cos, low, high): the cosine between a vector ``g`` and an estimate given per object, shape
+    [n, objects] (the estimate is the mean over objects), with a percentile bootstrap interval that
+    resamples objects. Noise in the estimate pulls the cosine toward 0 (by about the square root of its
+    ``estimate_reliability``); the interval (the basic bootstrap, which corrects that pull to first
+    order, so it can lie above the measured cosine) is for the cosine with the noise-free mean, and says
+    whether the measured cosine is above its noise."""
+    g, x = np.asarray(g, dtype=np.float64), np.asarray(per_object, dtype=np.float64)
+    if x.ndim != 2 or g.shape != (x.shape[0],) or x.shape[1] < 2:
+        raise ValueError(f"g must have shape [n] and per_object [n, objects >= 2], got {g.shape} and {x.shape}")
+    if not np.any(g):
+        raise ValueError("g must not be zero")
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, x.shape[1], size=(resamples, x.shape[1]))
+    est = x[:, idx].mean(axis=2).T  # [resamples, n]
+    cos = est @ g / (np.maximum(np.linalg.norm(est, axis=1), 1e-300) * np.linalg.norm(g))
+    m = x.mean(axis=1)
+    point = float(m @ g / (max(np.linalg.norm(m), 1e-300) * np.linalg.norm(g)))
+    alpha = (1.0 - level) / 2.0
+    q_lo, q_hi = np.quantile(cos, [alpha, 1.0 - alpha])
+    # The basic bootstrap interval: resampling adds noise, which pulls resampled cosines toward 0 beyond the
+    # point estimate; reflecting the quantiles about the point estimate corrects that bias to first order.
+    return point, float(max(-1.0, 2 * point - q_hi)), float(min(1.0, 2 * point - q_lo))
+
+
+def directional_cosine(slope: np.ndarray, half_a: np.ndarray, half_b: np.ndarray, resamples: int = 2000,
+                       seed: int = 0, level: float = 0.95) -> tuple[float, float, float]:
+    """(cos, low, high): the cosine between a direction and the true gradient, as the measured slope along
+    the direction over the gradient's norm, both from the same objects.
+
+    Args:
+        slope: per-object slope of the score along the unit direction, shape [objects].
+        half_a, half_b: two estimates of the gradient on independent trials of those objects, per
+            object, shape [n, objects]. Their noise is independent, so mean(a) . mean(b) estimates
+            |gradient|^2 without the noise that inflates |mean(a)|^2.
+
+    The interval resamples objects jointly in all three. The cosine is nan where the resampled norm
+    estimate is not positive (the gradient is not resolved); such resamples count as unresolved, and
+    the interval is then nan too if they are more than (1 - level) / 2 of them.
+    """
+    s = np.asarray(slope, dtype=np.float64)
+    a, b = np.asarray(half_a, dtype=np.float64), np.asarray(half_b, dtype=np.float64)
+    if a.shape != b.shape or a.ndim != 2 or s.shape != (a.shape[1],) or s.size < 2:
+        raise ValueError(f"slope must have shape [objects >= 2] and both halves [n, objects], got {s.shape}, "
+                         f"{a.shape} and {b.shape}")
+
+    def cos(idx):
+        sq = np.einsum("...i,...i->...", a[:, idx].mean(axis=-1).T, b[:, idx].mean(axis=-1).T)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(sq > 0, s[idx].mean(axis=-1) / np.sqrt(np.abs(sq)), np.nan)
+
+    rng = np.random.default_rng(seed)
+    boot = cos(rng.integers(0, s.size, size=(resamples, s.size)))
+    point = float(cos(np.arange(s.size)))
+    alpha = (1.0 - level) / 2.0
+    if np.mean(np.isnan(boot)) > alpha:
+        return point, float("nan"), float("nan")
+    # An unresolved resample counts as far as it can be from the point estimate (a conservative interval).
+    boot = np.where(np.isnan(boot), -np.inf if point >= 0 else np.inf, boot)
+    lo, hi = np.quantile(boot, [alpha, 1.0 - alpha])
+    return point, float(lo), float(hi)

@@ -9,6 +9,7 @@ from wgripper.gripper.design import DesignSpace
 from wgripper.gripper.io import save_design
 from wgripper.refine.refine import RefineConfig, RunInfo, project, refine
 from wgripper.search.design_run import BUDGETS, CONFIG, DesignRunConfig
+from wgripper.stats import OBJECT_INTERVAL
 
 
 @pytest.fixture
@@ -55,6 +56,12 @@ def test_refine_stays_in_the_trust_region_and_counts_the_budget(run_dir, tmp_pat
     assert rep["sim_trials"] == 2 * 4 + 3 * 6
     held = rep["held_out"]
     assert held["start"]["trials"] == held["refined"]["trials"] == 1  # 1 test object x 1 trial
+    # The paired differences are those of the same trials, with intervals over test objects.
+    assert held["interval"] == OBJECT_INTERVAL
+    assert held["paired_difference"] == pytest.approx(held["refined"]["score"] - held["start"]["score"])
+    assert held["last_iterate_difference"] == pytest.approx(held["last_iterate"]["score"] - held["start"]["score"])
+    lo, hi = held["last_iterate_difference_ci"]
+    assert lo <= held["last_iterate_difference"] <= hi
     saved = json.loads((tmp_path / "out" / "refined_design.json").read_text())
     assert len(saved["design"]) == info.space.size and (tmp_path / "out" / "refine.png").is_file()
 
@@ -108,3 +115,17 @@ def test_refine_refuses_a_run_or_model_of_another_protocol_version(run_dir, tmp_
     with pytest.raises(ValueError, match=f"PROTOCOL v1, but this wgripper implements PROTOCOL v{PROTOCOL_VERSION}"):
         RunInfo.from_run(run_dir)
     assert not (tmp_path / "r").exists()
+
+
+def test_refine_through_the_shipped_gen_by_default_and_names_a_missing_model(run_dir, tmp_path, capsys):
+    from wgripper.cli import main
+
+    out = tmp_path / "r"
+    argv = ["refine", str(run_dir), "--steps", "1", "--check-every", "1", "--eval-trials", "1", "--workers", "1",
+            "--samples", "1", "--out", str(out)]
+    assert main(argv) == 0
+    rep = json.loads((out / "refine.json").read_text())
+    assert rep["objective"] == "gen" and len(rep["history"]) == 1
+    assert main(["refine", str(run_dir), "--model", str(tmp_path / "nothing"), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "nothing" in err and "model.pt" in err

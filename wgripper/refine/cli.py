@@ -13,7 +13,7 @@ def add_refine_parser(sub) -> None:
                        formatter_class=HelpFormatter)
     r.add_argument("run", help="design-run folder (its best design is the start)")
     r.add_argument("--model", default=None, help="GEN model folder(s), comma-separated for an ensemble "
-                   "(default: none; --gradient gen needs one)")
+                   "(default: the shipped GEN, wgripper/assets/gen/gen)")
     r.add_argument("--gradient", default="gen", choices=["gen", "diffsim"], help="gradient source")
     r.add_argument("--out", default=None, help="output folder (default: RUN/refine-GRADIENT)")
     r.add_argument("--steps", type=int, default=40, help="gradient steps at most")
@@ -43,9 +43,13 @@ def make_objective(args, info):
         from ..learn.train import load_model, model_version
         from ..provenance import require_current
 
-        if not args.model:
-            raise ValueError("--gradient gen needs --model (a folder from 'wgripper gen train' or 'gen adapt')")
-        folders = [m.strip() for m in str(args.model).split(",") if m.strip()]
+        from ..search.surrogate import SHIPPED_MODEL
+
+        folders = [m.strip() for m in str(args.model or SHIPPED_MODEL / "gen").split(",") if m.strip()]
+        for m in folders:
+            if not (Path(m) / "model.pt").is_file():
+                raise FileNotFoundError(f"--model {m}: no model.pt there (expected a folder from 'wgripper gen "
+                                        "train' or 'gen adapt')")
         for m in folders:
             require_current(model_version(m), f"the GEN model {m}",
                             "its predictions are of another protocol's trials; train one on a dataset of this version")

@@ -40,7 +40,7 @@ from ..config import Preset, check_positive_int, get_preset
 from ..gripper.design import DesignSpace
 from ..gripper.io import load_design, save_design
 from ..sim.executor import BatchRequest, make_executor
-from ..stats import normal_ci, success_table
+from ..stats import OBJECT_INTERVAL, normal_ci, paired_gain, success_table
 from ..util import check_device, write_json
 
 log = logging.getLogger(__name__)
@@ -250,8 +250,10 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
     with make_executor(test.objects, preset, cfg.workers, device=cfg.device) as ex:
         res = ex.evaluate(BatchRequest(np.stack([info.start, best_u, u]), tuple(range(len(test))), cfg.eval_trials,
                                        info.difficulty, info.eval_seed, info.space))
-    # Paired: both designs met the very same trials, so the per-trial difference has a tighter interval.
-    diff = normal_ci(res.score[1] - res.score[0])
+    # Paired: both designs met the very same trials. The interval resamples test objects (trials nested):
+    # a set's objects are the sample, and the trials of one object are not independent.
+    diff = paired_gain(res.score[1], res.score[0])
+    last = paired_gain(res.score[2], res.score[0])
     report = {
         "run": str(info.run), "dataset": info.dataset, "objective": objective.name, "config": asdict(cfg),
         "difficulty": info.difficulty, "stopped": stop, "steps": len(history),
@@ -261,7 +263,9 @@ def refine(info: RunInfo, objective: Objective, cfg: RefineConfig, out: str | Pa
                      "start": success_table(res.score[0], res.grasp[0], res.shake[0]),
                      "refined": success_table(res.score[1], res.grasp[1], res.shake[1]),
                      "last_iterate": success_table(res.score[2], res.grasp[2], res.shake[2]),
-                     "paired_difference": diff[0], "paired_difference_ci": [diff[1], diff[2]]},
+                     "paired_difference": diff["score"], "paired_difference_ci": diff["score_ci"],
+                     "last_iterate_difference": last["score"], "last_iterate_difference_ci": last["score_ci"],
+                     "interval": OBJECT_INTERVAL},
         "sim_trials": spent, "held_out_trials": int(res.layout.world_count),
         "held_out_trials_per_design": int(res.layout.world_count) // 3, "search_wall_s": search_s,
         "distance": float(np.abs(best_u - info.start).max()), "history": history,
