@@ -8,8 +8,9 @@ Per run (its best design u, its training objects, d = D):
   design on the same trials (common random numbers), in two halves on independent trials. Its noise is
   measured, not assumed: each coordinate's standard error over objects gives the estimate's
   reliability (the share of its squared norm that is signal; its square root is the highest cosine the
-  estimate can have with the true gradient) and, per gradient, the null band of the cosine (95th
-  percentile of |cos| against pure noise of that size). A cosine inside its null band says nothing;
+  estimate can have with the true gradient), and each gradient's cosine with it has a bootstrap
+  interval over objects: a cosine whose interval holds 0 says nothing. A second cosine, the measured
+  slope along the gradient over the norm from the two halves' product, is free of the FD noise;
 - gen: the gradient of the GEN's predicted score over the objects' poses;
 - diffsim: the gradient of minus the slip surrogate over a short window (--window, --horizon);
 - cosines between them, and seconds per gradient;

@@ -47,6 +47,7 @@ def main(argv=None) -> int:
     quiet_warp()
     out = Path(args.out)
     rows = []
+    model = None  # loaded on the first GEN refinement that is not finished yet
     jobs = [(run, gradient) for run in args.runs for gradient in args.gradients.split(",")]
     for run, gradient in tqdm(jobs, desc="refinements"):
         info = RunInfo.from_run(run)
@@ -55,11 +56,13 @@ def main(argv=None) -> int:
         rep = finished(folder, run, gradient, json.loads(json.dumps(asdict(cfg))), args.model)
         if rep is None:  # not refined yet under these settings (an interrupted report resumes here)
             if gradient == "gen":
-                objective = run_gen_objective(info, [load_model(args.model)[0]])
+                model = model or load_model(args.model)[0]
+                objective = run_gen_objective(info, [model])
             else:
                 objective = run_diffsim_objective(info, info.objects()[0].objects[:8], "lift", 400)
             rep = refine(info, objective, cfg, folder, progress=False)
             write_json(folder / "model.json", {"model": str(args.model)})
+            (folder / "crosscheck.json").unlink(missing_ok=True)  # a replay of an earlier refined design
         h = rep["held_out"]
         summary = json.loads((Path(run) / "summary.json").read_text())
         rows.append({"run": run, "dataset": info.dataset, "seed": info.seed, "gradient": gradient, "start": h["start"],

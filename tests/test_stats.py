@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from wgripper.stats import (OBJECT_INTERVAL, cosine_interval, directional_cosine, estimate_reliability, paired_gain, paired_gains,
-                            success_table)
+from wgripper.stats import (OBJECT_INTERVAL, cosine_interval, directional_cosine, estimate_reliability, paired_gain,
+                            paired_gains, success_table)
 
 
 def test_object_intervals_see_spread_between_objects_that_per_trial_intervals_miss():

@@ -170,11 +170,11 @@ def estimate_reliability(per_object: np.ndarray) -> tuple[np.ndarray, float]:
 def cosine_interval(g: np.ndarray, per_object: np.ndarray, resamples: int = 2000, seed: int = 0,
                     level: float = 0.95) -> tuple[float, float, float]:
     """(cos, low, high): the cosine between a vector ``g`` and an estimate given per object, shape
-    [n, objects] (the estimate is the mean over objects), with a percentile bootstrap interval that
-    resamples objects. Noise in the estimate pulls the cosine toward 0 (by about the square root of its
-    ``estimate_reliability``); the interval (the basic bootstrap, which corrects that pull to first
-    order, so it can lie above the measured cosine) is for the cosine with the noise-free mean, and says
-    whether the measured cosine is above its noise."""
+    [n, objects] (the estimate is the mean over objects), with a bootstrap interval that resamples
+    objects. Noise in the estimate pulls the cosine toward 0 (by about the square root of its
+    ``estimate_reliability``). The interval is the basic bootstrap, which corrects that pull to first
+    order, so it can lie above the measured cosine: it is for the cosine with the noise-free mean, and
+    says whether the measured cosine is above its noise."""
     g, x = np.asarray(g, dtype=np.float64), np.asarray(per_object, dtype=np.float64)
     if x.ndim != 2 or g.shape != (x.shape[0],) or x.shape[1] < 2:
         raise ValueError(f"g must have shape [n] and per_object [n, objects >= 2], got {g.shape} and {x.shape}")

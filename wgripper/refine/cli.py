@@ -50,7 +50,6 @@ def make_objective(args, info):
             if not (Path(m) / "model.pt").is_file():
                 raise FileNotFoundError(f"--model {m}: no model.pt there (expected a folder from 'wgripper gen "
                                         "train' or 'gen adapt')")
-        for m in folders:
             require_current(model_version(m), f"the GEN model {m}",
                             "its predictions are of another protocol's trials; train one on a dataset of this version")
         models = [load_model(m, args.device)[0] for m in folders]
