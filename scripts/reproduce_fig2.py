@@ -25,6 +25,11 @@ through, in MuJoCo, on training objects (flat fingers unless one gains there wit
 OUT/<run>/reference_*.json), and that design's held-out gains in both engines, on the same trials, get a
 row of their own.
 
+--target-difficulty D designs for, and judges at, another shake speed than PROTOCOL v3's D = 1.0 m/s (a
+measurement, not the protocol: each run records its D, and a run made for another D is refused):
+
+    python scripts/reproduce_fig2.py --datasets bottles,xboxes --methods es --target-difficulty 2.0 --mujoco --out runs/d2
+
 What it reports (OUT/fig2.json, OUT/fig2.md, OUT/fig2.png), all on held-out test objects at d = D:
 - per run: neutral and designed success and the paired gain, each with a 95% interval that resamples
   the test objects (trials nested), and the MuJoCo gain on the same trials;
@@ -85,7 +90,12 @@ def main(argv=None) -> int:
     p.add_argument("--shake-turn-limit", type=float, default=180.0, metavar="DEG",
                    help="every run's shake test also asks that the object turned less than DEG degrees in the hand, "
                    "in both engines (default: 180, no bound, as PROTOCOL v3)")
+    p.add_argument("--target-difficulty", type=float, default=CurriculumConfig().target, metavar="D",
+                   help="D, the shake speed every run designs for and is judged at [m/s] (default: %(default)s, "
+                   "as PROTOCOL v3)")
     args = p.parse_args(argv)
+    if not args.target_difficulty > 0:
+        p.error(f"--target-difficulty must be > 0 m/s, got {args.target_difficulty}")
     if args.reference and not args.mujoco:
         p.error("--reference needs --mujoco")
     methods = [m for m in args.methods.split(",") if m]
@@ -105,16 +115,20 @@ def main(argv=None) -> int:
                     budget = dataclasses.replace(budget, popsize=SurrogateConfig().keep)
                 cfg = DesignRunConfig(dataset=name, seed=seed, workers=args.workers, search=budget,
                                       method={"es": "cma", "cl": "cma", "es-6": "cma"}.get(method, method),
-                                      curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl"),
+                                      curriculum=dataclasses.replace(CurriculumConfig(), enabled=method == "cl",
+                                                                 target=args.target_difficulty),
                                       surrogate=SurrogateConfig(model=args.model),
                                       shake_turn_limit=args.shake_turn_limit)
                 run = out / f"{Path(name).name}-{method}-s{seed}"  # a folder of meshes by its own name
                 t0 = time.time()
                 if (run / CONFIG).is_file():
-                    made = DesignRunConfig.from_toml(run / CONFIG).shake_turn_limit
-                    if made != cfg.shake_turn_limit:
-                        raise SystemExit(f"{run} was made with --shake-turn-limit {made:g}, not "
+                    made = DesignRunConfig.from_toml(run / CONFIG)
+                    if made.shake_turn_limit != cfg.shake_turn_limit:
+                        raise SystemExit(f"{run} was made with --shake-turn-limit {made.shake_turn_limit:g}, not "
                                          f"{cfg.shake_turn_limit:g}: give another --out")
+                    if made.curriculum.target != cfg.curriculum.target:
+                        raise SystemExit(f"{run} was made with --target-difficulty {made.curriculum.target:g}, not "
+                                         f"{cfg.curriculum.target:g}: give another --out")
                 if (run / SUMMARY).is_file():
                     summary = json.loads((run / SUMMARY).read_text())
                 else:
@@ -133,9 +147,13 @@ def main(argv=None) -> int:
                       f"{row['wall_s']:.0f} s of search)", flush=True)
     table = aggregate(runs, args.seeds, methods)
     write_json(out / "fig2.json", {"budget": args.budget, "seeds": args.seeds, "eval_trials": args.eval_trials or None,
-                                    "shake_turn_limit": args.shake_turn_limit, "runs": runs, "datasets": table})
+                                    "shake_turn_limit": args.shake_turn_limit,
+                                    "target_difficulty": args.target_difficulty, "runs": runs, "datasets": table})
     bound = ("" if args.shake_turn_limit >= 180.0 else f"Every run's shake test, in both engines, also asked that the "
              f"object never turned more than {args.shake_turn_limit:g} degrees in the hand (--shake-turn-limit).\n\n")
+    if args.target_difficulty != CurriculumConfig().target:
+        bound += (f"Every run designed for, and was judged at, D = {args.target_difficulty:.2f} m/s "
+                  f"(--target-difficulty; PROTOCOL v3's is {CurriculumConfig().target:.2f} m/s).\n\n")
     (out / "fig2.md").write_text(bound + markdown_table(table, args.budget, args.seeds))
     _plot(table, out / "fig2.png")
     print((out / "fig2.md").read_text())
