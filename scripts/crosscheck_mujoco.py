@@ -35,7 +35,8 @@ def _inputs(args, protocol_overrides: dict):
     seed = args.seed if args.seed is not None else 0
     difficulty = args.difficulty if args.difficulty is not None else 1.0
     preset = get_preset(args.preset, **protocol_overrides)
-    source = {"dataset": args.dataset, "split": args.split, "count": args.count, "design": str(args.design)}
+    source = {"dataset": args.dataset, "split": args.split, "count": args.count, "max_objects": args.max_objects,
+              "design": str(args.design)}
     if args.max_objects:
         objs = objs[: args.max_objects]
     if not objs:

@@ -46,9 +46,9 @@ def _point_args(ds: str, d: float, args, path: Path) -> list[str]:
 
 def _matches(report: dict, ds: str, d: float, args) -> bool:
     """A stored point was made with this sweep's inputs."""
-    return (report.get("dataset") == ds and report.get("design") == "neutral" and report.get("split") == args.split
-            and report.get("trials_per_object") == args.trials and report.get("seed") == args.seed
-            and f"--max-objects {args.max_objects} " in report.get("command", "") + " "
+    want = {"dataset": ds, "design": "neutral", "split": args.split, "max_objects": args.max_objects,
+            "trials_per_object": args.trials, "seed": args.seed}
+    return (all(report.get(k) == v for k, v in want.items())
             and abs(float(report.get("difficulty", -1.0)) - d) < 1e-9)
 
 
@@ -111,8 +111,8 @@ def markdown(table: dict, args) -> str:
     for ds, rows in table.items():
         for d, r in rows.items():
             w, m, a = r["wgripper"], r["mujoco"], r["agreement"]
-            lines.append(f"| {Path(ds).name} | {d} | {w['score']:.3f} [{w['score_ci'][0]:.3f}, {w['score_ci'][1]:.3f}] | "
-                         f"{w['grasp']:.2f} / {w['shake']:.2f} | {m['score']:.3f} [{m['score_ci'][0]:.3f}, "
+            lines.append(f"| {Path(ds).name} | {d} | {w['score']:.3f} [{w['score_ci'][0]:.3f}, "
+                         f"{w['score_ci'][1]:.3f}] | {w['grasp']:.2f} / {w['shake']:.2f} | {m['score']:.3f} [{m['score_ci'][0]:.3f}, "
                          f"{m['score_ci'][1]:.3f}] | {m['grasp']:.2f} / {m['shake']:.2f} | {a['grasp']:.2f} / "
                          f"{a['shake']:.2f} | {a['shake_only_wgripper']} / {a['shake_only_mujoco']} |")
     return "\n".join(lines) + "\n"

@@ -123,12 +123,10 @@ def main(argv=None) -> int:
                 t0 = time.time()
                 if (run / CONFIG).is_file():
                     made = DesignRunConfig.from_toml(run / CONFIG)
-                    if made.shake_turn_limit != cfg.shake_turn_limit:
-                        raise SystemExit(f"{run} was made with --shake-turn-limit {made.shake_turn_limit:g}, not "
-                                         f"{cfg.shake_turn_limit:g}: give another --out")
-                    if made.curriculum.target != cfg.curriculum.target:
-                        raise SystemExit(f"{run} was made with --target-difficulty {made.curriculum.target:g}, not "
-                                         f"{cfg.curriculum.target:g}: give another --out")
+                    for flag, was, want in (("--shake-turn-limit", made.shake_turn_limit, cfg.shake_turn_limit),
+                                            ("--target-difficulty", made.curriculum.target, cfg.curriculum.target)):
+                        if was != want:
+                            raise SystemExit(f"{run} was made with {flag} {was:g}, not {want:g}: give another --out")
                 if (run / SUMMARY).is_file():
                     summary = json.loads((run / SUMMARY).read_text())
                 else:
@@ -149,12 +147,13 @@ def main(argv=None) -> int:
     write_json(out / "fig2.json", {"budget": args.budget, "seeds": args.seeds, "eval_trials": args.eval_trials or None,
                                     "shake_turn_limit": args.shake_turn_limit,
                                     "target_difficulty": args.target_difficulty, "runs": runs, "datasets": table})
-    bound = ("" if args.shake_turn_limit >= 180.0 else f"Every run's shake test, in both engines, also asked that the "
-             f"object never turned more than {args.shake_turn_limit:g} degrees in the hand (--shake-turn-limit).\n\n")
+    preamble = ("" if args.shake_turn_limit >= 180.0 else
+                f"Every run's shake test, in both engines, also asked that the object never turned more than "
+                f"{args.shake_turn_limit:g} degrees in the hand (--shake-turn-limit).\n\n")
     if args.target_difficulty != CurriculumConfig().target:
-        bound += (f"Every run designed for, and was judged at, D = {args.target_difficulty:.2f} m/s "
-                  f"(--target-difficulty; PROTOCOL v3's is {CurriculumConfig().target:.2f} m/s).\n\n")
-    (out / "fig2.md").write_text(bound + markdown_table(table, args.budget, args.seeds))
+        preamble += (f"Every run designed for, and was judged at, D = {args.target_difficulty:.2f} m/s "
+                     f"(--target-difficulty; PROTOCOL v3's is {CurriculumConfig().target:.2f} m/s).\n\n")
+    (out / "fig2.md").write_text(preamble + markdown_table(table, args.budget, args.seeds))
     _plot(table, out / "fig2.png")
     print((out / "fig2.md").read_text())
     return 0
