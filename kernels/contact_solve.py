@@ -17,10 +17,17 @@ applies it; the slide's velocity change goes to ``hand_schedule.advance_schedule
 
 The 7 x 7 system is solved in closed form by blocks (3 x 3 inverses and a Schur complement), which is
 differentiable like every other kernel here.
+
+Two things a linear step does not know, added in contact v3.2:
+- each touching pair's normal force as resolved, f_n - imp_n (j . dv) summed over its samples, which the
+  next step's friction is clamped with (``finger_contact.pair_force``, ``StepBuffers.cone``);
+- a floor only pushes: where the resolved floor force would pull the object down (it lifts off), the
+  floor's rows are taken out and the step is solved again without them.
 """
 
 import warp as wp
 
+from .finger_contact import NORMAL_SLOT_COUNT, PAIR_FLOOR
 from .hand_schedule import slide_target
 
 
@@ -32,6 +39,17 @@ def solve6(a11: wp.mat33, a12: wp.mat33, a22: wp.mat33, b1: wp.vec3, b2: wp.vec3
     x2 = wp.inverse(s) * (b2 - wp.transpose(a12) * (inv11 * b1))
     x1 = inv11 * (b1 - a12 * x2)
     return x1, x2
+
+
+@wp.func
+def solve7(a11: wp.mat33, a12: wp.mat33, a22: wp.mat33, c1: wp.vec3, c2: wp.vec3, alpha: float, b1: wp.vec3,
+           b2: wp.vec3, beta: float):
+    """(object linear, object angular, slide) velocity changes of [[K, c], [c^T, alpha]] x = (b, beta), K the
+    6 x 6 object block: by the Schur complement on the slide."""
+    kb1, kb2 = solve6(a11, a12, a22, b1, b2)
+    kc1, kc2 = solve6(a11, a12, a22, c1, c2)
+    y = (beta - wp.dot(c1, kb1) - wp.dot(c2, kb2)) / (alpha - wp.dot(c1, kc1) - wp.dot(c2, kc2))
+    return kb1 - kc1 * y, kb2 - kc2 * y, y
 
 
 @wp.kernel
@@ -56,9 +74,14 @@ def solve_contact_step(
     drive_kp: float,
     drive_kd: float,
     contact_wrench: wp.array[wp.spatial_vector],
+    normal: wp.array2d[wp.vec2],
+    normal_row: wp.array2d[wp.spatial_vector],
+    floor_mat: wp.array2d[wp.mat33],
+    floor_wrench: wp.array[wp.spatial_vector],
     # Out:
     body_f_out: wp.array[wp.spatial_vector],
     slide_dv_out: wp.array[float],
+    cone_out: wp.array2d[float],
 ):
     """Replace each world's contact wrench by the implicit one and give the slide's velocity change.
 
@@ -69,6 +92,18 @@ def solve_contact_step(
     finger_force: contact force on the coupled slide [N]; slide_in [m], slide_vel_in [m/s].
     implicit_mat / implicit_vec / implicit_slide: the blocks of dt * A (see ``eval_contact``).
     slide_dv_out: the slide's velocity change over the step [m/s], shape [world_count].
+    normal / normal_row: each touching pair's explicit normal force and the implicit row of its change
+        (``finger_contact.add_normal``), shape [world_count, NORMAL_SLOTS].
+    floor_mat / floor_wrench: the floor's share of implicit_mat and contact_wrench (``finger_contact.
+        add_floor``).
+    cone_out: each pair's normal force as this step resolves it [N], the next step's friction cone
+        (``finger_contact.pair_force``), shape [world_count, NORMAL_SLOTS].
+
+    A floor that the linear step would have pull the object down (its resolved normal force below zero:
+    the object lifts off) is taken out and the step solved again without it. The implicit weights make
+    a resting object's explicit floor force its weight plus about (2 k dt + c) g dt, some 4 N at the
+    default numerics, so without this a lift had to carry that much more than the weight by friction
+    (a 1.5 N pinch lifted nothing of the bench, where the reference engines lift 45-75%).
     """
     world = wp.tid()
     t = float(step_in[world] + 1) * dt
@@ -102,12 +137,16 @@ def solve_contact_step(
     b2 = wp.spatial_bottom(wrench) * dt
     beta = (2.0 * drive + finger_force[world]) * dt
 
-    # Schur complement on the slide: [[K, c], [c^T, alpha]] (x, y) = (b, beta).
-    kb1, kb2 = solve6(a11, a12, a22, b1, b2)
-    kc1, kc2 = solve6(a11, a12, a22, c1, c2)
-    y = (beta - wp.dot(c1, kb1) - wp.dot(c2, kb2)) / (alpha - wp.dot(c1, kc1) - wp.dot(c2, kc2))
-    dv = kb1 - kc1 * y
-    dw = kb2 - kc2 * y
+    dv, dw, y = solve7(a11, a12, a22, c1, c2, alpha, b1, b2, beta)
+    floor = normal[world, PAIR_FLOOR]
+    floor_row = normal_row[world, PAIR_FLOOR]
+    lifted = False
+    if floor[0] > 0.0:
+        if floor[0] - wp.dot(wp.spatial_top(floor_row), dv) - wp.dot(wp.spatial_bottom(floor_row), dw) < 0.0:
+            lifted = True
+            fw = floor_wrench[world]
+            dv, dw, y = solve7(a11 - floor_mat[world, 0], a12 - floor_mat[world, 1], a22 - floor_mat[world, 2], c1,
+                               c2, alpha, b1 - wp.spatial_top(fw) * dt, b2 - wp.spatial_bottom(fw) * dt, beta)
     # The gyroscopic torque -w x I w, implicitly: one Newton step on I (w2 - w1) + dt w2 x I w2 = 0 from
     # the contact-solved w1 (Bullet's implicit gyroscopic step). Newton's integrator adds the explicit
     # -w x I w of the start velocity, which light elongated objects (a chair gripped by a leg) turn into
@@ -119,3 +158,10 @@ def solve_contact_step(
     torque = (inertia * (w2 - omega)) / dt + wp.cross(omega, inertia * omega)
     body_f_out[world] = wp.spatial_vector(dv * (m / dt), torque)
     slide_dv_out[world] = y
+    for slot in range(NORMAL_SLOT_COUNT):  # a constant bound: unrolled, so the adjoint is exact
+        row = normal_row[world, slot]
+        f_n = normal[world, slot]
+        resolved = f_n[0] - wp.dot(wp.spatial_top(row), dv) - wp.dot(wp.spatial_bottom(row), dw) - f_n[1] * y
+        if lifted and slot == PAIR_FLOOR:
+            resolved = 0.0
+        cone_out[world, slot] = wp.max(resolved, 0.0)

@@ -38,9 +38,15 @@ patch moments), the second applies the forces. The stiffness (``SimConfig.contac
 beyond what explicit integration of a light object carries, so ``contact_solve`` takes the springs
 implicitly.
 
-Friction is a tangential stick spring per sample with a Coulomb clamp at mu f_n, and torsional friction
-a stick twist clamped at mu x lever x f_n (MuJoCo's condim 4; the lever is torsion_length plus the
-patch's radius, above), both weighted by w_i like the normal force. The forces sum to a wrench on the object (world frame, about the centre of mass, linear part first),
+Friction is a tangential stick spring per sample with a Coulomb clamp at mu times the sample's share
+w_i of its pair's normal force, and torsional friction a stick twist clamped at mu x lever x the same
+share (MuJoCo's condim 4; the lever is torsion_length plus the patch's radius, above). **The normal force
+of the clamp is the resolved one** (contact v3.2): the pair's force as the implicit step resolved it at
+the previous step (``StepBuffers.cone``, written by ``contact_solve``), not the explicit spring force
+before the step. The two agree where a patch rests steadily; where a few samples of a crowned pad touch
+a flat face the explicit force chatters from step to step (15% above the resolved force on average, 3x in
+single steps), and a clamp at mu times it let designed fingers hold consoles through the shake with up
+to 3.4 x the friction the normal force carries (``scripts/friction_cone.py``; MuJoCo drops them). The forces sum to a wrench on the object (world frame, about the centre of mass, linear part first),
 their reactions to a generalised force on the coupled finger slide and a force on the hand; with them
 go the implicit weights that ``contact_solve`` uses to take the stiff springs implicitly.
 
@@ -80,6 +86,12 @@ PAIR_PALM = wp.constant(3)
 PAIRS = 4
 """Touching pairs per world: left finger, right finger, floor, palm (the slots of stick and twist)."""
 PAIR_COUNT = wp.constant(PAIRS)
+NORMAL_SLOTS = 6
+"""Pairs with a normal force of their own, each normalised by its own S_p: the object samples' four pairs,
+then the two fingers' surface samples (``StepBuffers.cone``, ``ContactSums.normal``)."""
+NORMAL_SLOT_COUNT = wp.constant(NORMAL_SLOTS)
+SLOT_FINGER = wp.constant(4)
+"""Slot of the left finger's surface samples; the right finger's is the next."""
 
 POINTS_PER_THREAD = 16
 """Object surface samples handled by one thread."""
@@ -300,6 +312,7 @@ def pair_force(
     hard_depth: float,
     hard_ratio: float,
     dt: float,
+    cone: float,
 ):
     """Force [N] and torque about the normal [N m] of one sample, its new stick [m] and twist [rad], and
     the implicit weights (normal, tangential, torsional) [N s/m, N s/m, N m s] of ``contact_solve``.
@@ -312,6 +325,13 @@ def pair_force(
     the implicit weights (the force's derivative in the relative velocity: w (k dt + c)) a linearly
     implicit step resolves them; an implicit weight is zero where its force is clamped (separating,
     slipping).
+
+    ``cone`` [N] bounds the normal force that friction and torsion are clamped with: the sample's share
+    w_i of its pair's normal force as the implicit step resolved it at the previous step
+    (``StepBuffers.cone``). The spring force here is the explicit one, before that step: where a pair's
+    contact chatters (a few samples of a crowned pad on a flat face) it ran 15% above the resolved force
+    on average and up to 3x in single steps, and a Coulomb clamp at mu times it held objects by friction
+    the normal force never carried (docs/protocol.md, "Contact").
     """
     v_n = wp.dot(v_rel, normal)
     k_local = k
@@ -332,7 +352,8 @@ def pair_force(
     kt_w = weight * kt + 1.0e-9
     f_t = -kt_w * stick - (weight * ct) * v_t
     imp_t = weight * (kt * dt + ct)
-    limit = mu * f_n
+    f_cone = wp.where(f_n > 0.0, cone, 0.0)
+    limit = mu * f_cone
     f_t_len = wp.length(f_t)
     if f_t_len > limit:
         f_t = f_t * (limit / (f_t_len + 1.0e-12))
@@ -345,7 +366,7 @@ def pair_force(
     l2 = torsion_length * torsion_length
     tau = -(kt_w * l2) * twist - (weight * ct * l2) * w_n
     imp_r = imp_t * l2
-    tau_limit = mu * torsion_length * f_n
+    tau_limit = mu * torsion_length * f_cone
     if wp.abs(tau) > tau_limit:
         tau = wp.sign(tau) * tau_limit
         twist = -tau / (kt_w * l2)
@@ -390,6 +411,31 @@ def implicit_rows(
 
 
 @wp.func
+def add_normal(world: int, slot: int, f: wp.vec3, imp: wp.vec3, n: wp.vec3, r: wp.vec3, slide_sign: float,
+               normal_out: wp.array2d[wp.vec2], normal_row_out: wp.array2d[wp.spatial_vector]):
+    """Atomically add one contact's normal force and the implicit row of its change to its slot: the
+    implicit step resolves the force as f_n - imp_n (j . dv) with the contact's normal row j = (n, r x n,
+    -sign n_x) (``implicit_rows``), and ``contact_solve`` evaluates the slot's sum of it for the next
+    step's friction cone (``pair_force``). normal_out: (sum f_n [N], sum imp_n j_slide [N s/m])."""
+    wp.atomic_add(normal_out, world, slot, wp.vec2(wp.dot(f, n), -slide_sign * n[0] * imp[0]))
+    wp.atomic_add(normal_row_out, world, slot, wp.spatial_vector(imp[0] * n, imp[0] * wp.cross(r, n)))
+
+
+@wp.func
+def add_floor(world: int, f: wp.vec3, tau: wp.vec3, imp: wp.vec3, n: wp.vec3, r: wp.vec3, dt: float,
+              floor_mat_out: wp.array2d[wp.mat33], floor_wrench_out: wp.array[wp.spatial_vector]):
+    """Atomically add one floor contact's wrench and implicit blocks (the share of ``implicit_mat`` and
+    ``wrench`` that is the floor's) to its world's: ``contact_solve`` takes them out again where the
+    floor would pull the object down."""
+    a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
+        imp, n, r, 0.0, wp.mat33(), wp.mat33(), wp.mat33(), wp.vec3(0.0), wp.vec3(0.0), 0.0)
+    wp.atomic_add(floor_mat_out, world, 0, a_ll * dt)
+    wp.atomic_add(floor_mat_out, world, 1, a_la * dt)
+    wp.atomic_add(floor_mat_out, world, 2, a_aa * dt)
+    wp.atomic_add(floor_wrench_out, world, wp.spatial_vector(f, wp.cross(r, f) + tau))
+
+
+@wp.func
 def previous_faces(face_in: wp.array3d[int], stamp_in: wp.array2d[int], world: int, i: int, step: int):
     """The finger faces (left, right) object sample i was inside of at the previous step, else FACE_NONE."""
     if stamp_in[world, i] == step - 1:
@@ -427,6 +473,7 @@ def eval_object_samples(
     twist_in: wp.array3d[float],
     stamp_in: wp.array2d[int],
     face_in: wp.array3d[int],
+    cone_in: wp.array2d[float],
     friction_ratio: float,
     torsion_length: float,
     patch_scale: float,
@@ -447,6 +494,10 @@ def eval_object_samples(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
+    normal_out: wp.array2d[wp.vec2],
+    normal_row_out: wp.array2d[wp.spatial_vector],
+    floor_mat_out: wp.array2d[wp.mat33],
+    floor_wrench_out: wp.array[wp.spatial_vector],
     penetration_out: wp.array[float],
     hold_penetration_out: wp.array[float],
 ):
@@ -573,12 +624,15 @@ def eval_object_samples(
                 # The gripper and floor do not spin, so the relative spin is the object's.
                 f, tau, s_f, tw_f, imp = pair_force(
                     depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, mu, k, cd, kt, ct,
-                    lever[pair], hard_depth, hard_ratio, dt,
+                    lever[pair], hard_depth, hard_ratio, dt, weight * cone_in[world, pair],
                 )
                 s_new = s_f
                 tw_new = tw_f
                 force += f
                 torque += wp.cross(r, f) + tau
+                add_normal(world, pair, f, imp, n, r, slide_sign, normal_out, normal_row_out)
+                if pair == PAIR_FLOOR:
+                    add_floor(world, f, tau, imp, n, r, dt, floor_mat_out, floor_wrench_out)
                 a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
                     imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
                 if pair != PAIR_FLOOR:
@@ -746,6 +800,7 @@ def eval_finger_samples(
     stamp_in: wp.array3d[int],
     entry_n_in: wp.array3d[wp.vec3],
     entry_p_in: wp.array3d[wp.vec3],
+    cone_in: wp.array2d[float],
     friction_ratio: float,
     torsion_length: float,
     patch_scale: float,
@@ -769,6 +824,10 @@ def eval_finger_samples(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
+    normal_out: wp.array2d[wp.vec2],
+    normal_row_out: wp.array2d[wp.spatial_vector],
+    floor_mat_out: wp.array2d[wp.mat33],
+    floor_wrench_out: wp.array[wp.spatial_vector],
     penetration_out: wp.array[float],
     hold_penetration_out: wp.array[float],
 ):
@@ -904,12 +963,13 @@ def eval_finger_samples(
                 twist_prev = twist_in[world, finger, i]
             f, tau, s_f, tw_f, imp = pair_force(
                 depth, n, v_rel, omega, stick_prev, twist_prev, weight, mu, k, cd, kt, ct, lever, hard_depth,
-                hard_ratio, dt,
+                hard_ratio, dt, weight * cone_in[world, SLOT_FINGER + finger],
             )
             s_new = s_f
             tw_new = tw_f
             force += f
             torque += wp.cross(r, f) + tau
+            add_normal(world, SLOT_FINGER + finger, f, imp, n, r, slide_sign, normal_out, normal_row_out)
             a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
                 imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
             hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
@@ -1045,6 +1105,7 @@ def tape_object_forces(
     twist_in: wp.array3d[float],
     stamp_in: wp.array2d[int],
     face_in: wp.array3d[int],
+    cone_in: wp.array2d[float],
     friction_ratio: float,
     torsion_length: float,
     patch_scale: float,
@@ -1063,6 +1124,10 @@ def tape_object_forces(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
+    normal_out: wp.array2d[wp.vec2],
+    normal_row_out: wp.array2d[wp.spatial_vector],
+    floor_mat_out: wp.array2d[wp.mat33],
+    floor_wrench_out: wp.array[wp.spatial_vector],
     penetration_out: wp.array[float],
     hold_penetration_out: wp.array[float],
 ):
@@ -1104,13 +1169,16 @@ def tape_object_forces(
                 depth, n, v_p - v_surface, omega, stick_prev, tw_prev, weight, world_mu[world], k, cd,
                 k * friction_ratio, cd * friction_ratio,
                 patch_lever(pair_sum[world][pair], pair_patch[world, pair], torsion_length, patch_scale),
-                hard_depth, hard_ratio, dt,
+                hard_depth, hard_ratio, dt, weight * cone_in[world, pair],
             )
             s_new = s_f
             tw_new = tw_f
             commit_contact(world, f, tau, imp, n, r, slide_sign, pair != PAIR_FLOOR, dt, wrench_out,
                            finger_force_out, hand_force_out, implicit_mat_out, implicit_vec_out,
                            implicit_slide_out, hand_implicit_out)
+            add_normal(world, pair, f, imp, n, r, slide_sign, normal_out, normal_row_out)
+            if pair == PAIR_FLOOR:
+                add_floor(world, f, tau, imp, n, r, dt, floor_mat_out, floor_wrench_out)
             if pair != PAIR_FLOOR:
                 record_penetration(world, depth, float(step) * dt, penetration_out, hold_penetration_out)
         stick_out[world, i, pair] = s_new
@@ -1195,6 +1263,7 @@ def tape_finger_forces(
     stamp_in: wp.array3d[int],
     entry_n_in: wp.array3d[wp.vec3],
     entry_p_in: wp.array3d[wp.vec3],
+    cone_in: wp.array2d[float],
     friction_ratio: float,
     torsion_length: float,
     patch_scale: float,
@@ -1214,6 +1283,10 @@ def tape_finger_forces(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
+    normal_out: wp.array2d[wp.vec2],
+    normal_row_out: wp.array2d[wp.spatial_vector],
+    floor_mat_out: wp.array2d[wp.mat33],
+    floor_wrench_out: wp.array[wp.spatial_vector],
     penetration_out: wp.array[float],
     hold_penetration_out: wp.array[float],
 ):
@@ -1261,12 +1334,13 @@ def tape_finger_forces(
             depth, n, v_rel, omega, stick_prev, twist_prev, weight, world_mu[world], k, cd, k * friction_ratio,
             cd * friction_ratio,
             patch_lever(finger_sum[world, finger], finger_patch[world, finger], torsion_length, patch_scale),
-            hard_depth, hard_ratio, dt,
+            hard_depth, hard_ratio, dt, weight * cone_in[world, SLOT_FINGER + finger],
         )
         s_new = s_f
         tw_new = tw_f
         commit_contact(world, f, tau, imp, n, r, slide_sign, True, dt, wrench_out, finger_force_out,
                        hand_force_out, implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
+        add_normal(world, SLOT_FINGER + finger, f, imp, n, r, slide_sign, normal_out, normal_row_out)
     stick_out[world, finger, i] = s_new
     twist_out[world, finger, i] = tw_new
     stamp_out[world, finger, i] = step
@@ -1284,6 +1358,10 @@ def clear_accumulators(
     implicit_vec_out: wp.array2d[wp.vec3],
     implicit_slide_out: wp.array[float],
     hand_implicit_out: wp.array[wp.vec3],
+    normal_out: wp.array2d[wp.vec2],
+    normal_row_out: wp.array2d[wp.spatial_vector],
+    floor_mat_out: wp.array2d[wp.mat33],
+    floor_wrench_out: wp.array[wp.spatial_vector],
 ):
     """Zero the per-step force accumulators of every world; dim world_count."""
     world = wp.tid()
@@ -1296,5 +1374,11 @@ def clear_accumulators(
     implicit_vec_out[world, 1] = wp.vec3(0.0)
     implicit_slide_out[world] = 0.0
     hand_implicit_out[world] = wp.vec3(0.0)
+    for slot in range(NORMAL_SLOT_COUNT):
+        normal_out[world, slot] = wp.vec2(0.0)
+        normal_row_out[world, slot] = wp.spatial_vector()
+    for b in range(3):
+        floor_mat_out[world, b] = wp.mat33()
+    floor_wrench_out[world] = wp.spatial_vector()
 
 

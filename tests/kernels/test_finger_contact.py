@@ -200,11 +200,56 @@ def test_fast_and_taped_contact_kernels_agree(bench):
         state = sim.model.state()
         sim.step(sim.states[a], state, sim.buffers[a], out, sums, differentiable=differentiable)
         results.append((sums.wrench.numpy(), sums.finger_force.numpy(), sums.implicit_mat.numpy(),
-                        state.body_q.numpy(), out.slide.numpy()))
+                        sums.normal.numpy(), sums.normal_row.numpy(), state.body_q.numpy(), out.slide.numpy(),
+                        out.cone.numpy()))
     in_contact = np.abs(results[0][0]).sum() > 0
     assert in_contact
     for fast, taped in zip(*results):
         np.testing.assert_allclose(fast, taped, rtol=1e-4, atol=1e-5)
+
+
+def test_friction_is_bounded_by_the_normal_force_the_step_resolved():
+    """A slab held by two ridged pads through a hard shake (d = 2 m/s): the friction on it never carries
+    more than mu times the normal force the fingers press it with.
+
+    The normal force is measured on the finger slide, independently of the contact kernels: with the
+    drive saturated, 2 F_grip - N = m_slide dv/dt. The friction is the slab's contact force across the
+    closing axis. A ridge touches the slab's flat side along a line, a few samples whose explicit spring
+    force chatters from step to step; while friction was clamped at mu times that force (before
+    ``StepBuffers.cone``) it carried up to 2.3 x mu N here (now 1.08), and designed fingers that crowned their pads
+    held consoles through the shake that MuJoCo drops (docs/protocol.md, "Contact").
+    """
+    from wgripper.gripper.design import GRID_V
+    from wgripper.sim.trials import TRIAL_DURATION
+
+    slab = _box((0.05, 0.09, 0.045), "slab")
+    preset = get_preset("design")
+    space = DesignSpace()
+    control = np.zeros((2, GRID_V, GRID_W))
+    control[:, GRID_V // 2, :] = 0.008  # a ridge up the middle of each pad, 8 mm proud
+    u = ((control - H_MIN) / (H_MAX - H_MIN)).reshape(-1)
+    W = 4
+    scenario = make_scenario([slab], W, preset.trial, 2.0, 0)
+    for k in range(W):
+        scenario.position[0, k] = (0.0, 0.004 * k, 0.0225)
+        scenario.quat[0, k] = (0.0, 0.0, 0.0, 1.0)
+    scenario.mass[0, :] = 0.12
+    sim = TrialSimulator(W, preset.sim, "cpu")
+    sim.load(np.zeros(W, int), np.zeros(W, int), np.arange(W), [slab], space.to_control(u[None]), scenario,
+             preset.trial)
+    dt = preset.sim.dt
+    slide_mass = 2.0 * preset.trial.finger_mass * preset.sim.finger_inertia_scale
+    ratio = []
+    for i in range(int(round(TRIAL_DURATION / dt))):
+        sim._step(i % 2)
+        if (i + 1) * dt >= 2.0:  # the shake
+            friction = np.linalg.norm(sim.states[i % 2].body_f.numpy()[:, 1:3], axis=1)
+            normal = 2.0 * preset.trial.grip_force - slide_mass * sim.sums.slide_dv.numpy() / dt
+            ratio.append(friction / (preset.trial.mu * np.maximum(normal, 1e-9)))
+    held = sim.shake.numpy().astype(bool)
+    assert held.sum() >= 2  # the test needs slabs that stayed in the hand
+    # One step late (the cone is the previous step's resolved force): a few percent over at most.
+    assert np.max(np.array(ratio)[:, held]) < 1.15
 
 
 def test_far_object_feels_nothing():

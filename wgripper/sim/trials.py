@@ -112,16 +112,19 @@ class StepBuffers:
     it stays inside (``finger_contact.finger_push``), shape [world_count, 2, S], vec3."""
     finger_entry_p: wp.array
     """The surface point (object frame) [m] where it entered, the same shape."""
+    cone: wp.array
+    """Each touching pair's normal force [N] as the implicit step resolved it at the previous step, the
+    bound of its friction (``finger_contact.pair_force``), shape [world_count, NORMAL_SLOTS]."""
 
     FIELDS = ("step", "slide", "slide_vel", "hand", "hand_vel", "stick", "twist", "finger_stick", "finger_twist",
-              "stamp", "finger_stamp", "face", "finger_entry_n", "finger_entry_p")
+              "stamp", "finger_stamp", "face", "finger_entry_n", "finger_entry_p", "cone")
     UNSET = {"stamp": -2, "finger_stamp": -2, "face": -1}
     """Start values of the fields that do not start at zero: stamps older than any step, no face."""
 
     @staticmethod
     def zeros(world_count: int, capacity: int, finger_samples: int, device, requires_grad: bool = False
               ) -> StepBuffers:
-        from ..kernels.finger_contact import PAIRS
+        from ..kernels.finger_contact import NORMAL_SLOTS, PAIRS
 
         def z(shape, dtype=float):
             return wp.zeros(shape, dtype=dtype, device=device, requires_grad=requires_grad)
@@ -136,6 +139,7 @@ class StepBuffers:
             face=wp.full((n, capacity, 2), StepBuffers.UNSET["face"], dtype=int, device=device),
             finger_entry_n=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
             finger_entry_p=wp.zeros((n, 2, finger_samples), dtype=wp.vec3, device=device),
+            cone=z((n, NORMAL_SLOTS)),
         )
 
     def assign(self, other: StepBuffers) -> None:
@@ -164,6 +168,16 @@ class ContactSums:
     """Implicit weight of the hand per axis [kg], shape [world_count], vec3."""
     slide_dv: wp.array
     """The slide's velocity change over the step [m/s], shape [world_count]."""
+    normal: wp.array
+    """Each touching pair's explicit normal force [N] and the slide part of its implicit row [N s/m]
+    (``finger_contact.add_normal``), shape [world_count, NORMAL_SLOTS], vec2."""
+    normal_row: wp.array
+    """The object part of each pair's implicit normal row [N s/m, N s], shape [world_count,
+    NORMAL_SLOTS], spatial_vector."""
+    floor_mat: wp.array
+    """The floor's share of ``implicit_mat``, shape [world_count, 3], mat33."""
+    floor_wrench: wp.array
+    """The floor's share of ``wrench``, shape [world_count], spatial_vector."""
     pair_sum: wp.array
     """Taped path: S_p of the object samples' pairs (left, right, floor, palm) [m], shape [world_count], vec4."""
     finger_sum: wp.array
@@ -176,13 +190,16 @@ class ContactSums:
 
     @staticmethod
     def zeros(world_count: int, device, requires_grad: bool = False) -> ContactSums:
+        from ..kernels.finger_contact import NORMAL_SLOTS
+
         def z(dtype, shape=world_count):
             return wp.zeros(shape, dtype=dtype, device=device, requires_grad=requires_grad)
 
         n = world_count
         return ContactSums(
             z(wp.spatial_vector), z(float), z(wp.vec3), z(wp.mat33, (n, 3)), z(wp.vec3, (n, 2)),
-            z(float), z(wp.vec3), z(float), z(wp.vec4), z(float, (n, 2)), z(wp.vec4, (n, 4)), z(wp.vec4, (n, 2)),
+            z(float), z(wp.vec3), z(float), z(wp.vec2, (n, NORMAL_SLOTS)), z(wp.spatial_vector, (n, NORMAL_SLOTS)),
+            z(wp.mat33, (n, 3)), z(wp.spatial_vector), z(wp.vec4), z(float, (n, 2)), z(wp.vec4, (n, 4)), z(wp.vec4, (n, 2)),
         )
 
 
@@ -376,7 +393,8 @@ class TrialSimulator:
         table = self.field_table if field_table is None else field_table
         W, dev = self.world_count, self.device
         contact_out = [sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
-                       sums.implicit_slide, sums.hand_implicit, self.penetration, self.hold_penetration]
+                       sums.implicit_slide, sums.hand_implicit, sums.normal, sums.normal_row, sums.floor_mat,
+                       sums.floor_wrench, self.penetration, self.hold_penetration]
         sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
                   self.sdf, self.finger_sample, self.finger_weight, self.finger_normal]
         # Friction, torsion, hardening and step: the same scalars close every contact kernel's inputs.
@@ -385,7 +403,7 @@ class TrialSimulator:
         if differentiable:
             self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction)
         else:
-            wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:7], device=dev)
+            wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:11], device=dev)
             wp.launch(
                 fc.eval_object_samples, dim=W,
                 inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
@@ -394,7 +412,8 @@ class TrialSimulator:
                         self.chunk_center, self.chunk_radius, self.chunk_feature, self.point_position,
                         self.point_weight,
                         self.point_normal, table, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
-                        buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, *friction, self.contact_index],
+                        buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, buf_in.cone, *friction,
+                        self.contact_index],
                 outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out],
                 device=dev,
             )
@@ -405,7 +424,7 @@ class TrialSimulator:
                         self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
                         self.finger_group_radius, buf_in.hand, buf_in.hand_vel,
                         buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
-                        buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, *friction,
+                        buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, buf_in.cone, *friction,
                         self.finger_contact_index, self.finger_contact_depth, self.finger_contact_normal],
                 outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
                          buf_out.finger_entry_p, *contact_out],
@@ -416,8 +435,9 @@ class TrialSimulator:
             inputs=[state_in.body_q, state_in.body_qd, self.model.body_mass, self.model.body_inertia, self.world_grip,
                     sums.finger_force, sums.implicit_mat, sums.implicit_vec, sums.implicit_slide, buf_in.step,
                     buf_in.slide, buf_in.slide_vel, sim.dt, trial.max_slide, trial.close_time,
-                    2.0 * trial.finger_mass * sim.finger_inertia_scale, sim.drive_kp, sim.drive_kd, sums.wrench],
-            outputs=[state_in.body_f, sums.slide_dv], device=dev,
+                    2.0 * trial.finger_mass * sim.finger_inertia_scale, sim.drive_kp, sim.drive_kd, sums.wrench,
+                    sums.normal, sums.normal_row, sums.floor_mat, sums.floor_wrench],
+            outputs=[state_in.body_f, sums.slide_dv, buf_out.cone], device=dev,
         )
         self.solver.step(state_in, state_out, self.control, None, sim.dt)
         wp.launch(
@@ -454,12 +474,12 @@ class TrialSimulator:
         moving = [buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel]
         wp.launch(fc.tape_object_forces, dim=(W, cap, fc.PAIRS),
                   inputs=[*common, *obj_in, *moving, sums.pair_sum, sums.pair_patch, buf_in.stick, buf_in.twist,
-                          buf_in.stamp, buf_in.face, *friction],
+                          buf_in.stamp, buf_in.face, buf_in.cone, *friction],
                   outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out], device=dev)
         wp.launch(fc.tape_finger_forces, dim=(W, 2, S),
                   inputs=[*common, *sdf_in, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick,
                           buf_in.finger_twist, buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p,
-                          *friction],
+                          buf_in.cone, *friction],
                   outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
                            buf_out.finger_entry_p, *contact_out],
                   device=dev)
