@@ -10,7 +10,10 @@ finger slide, independently of the contact kernels: while the drive is saturated
 2 F_grip - N = m_slide dv/dt. Coulomb's law asks the ratio to stay at or under 1.
 
 Per trial held through the shake: the largest ratio, the share of steps above 1.05, and the mean
-friction against mu times the mean normal force. Contact v3.1 clamped friction at mu times each
+friction against mu times the mean normal force. What is measured across the closing axis is all of the
+contact force there: where a designed face carries the part on a slope (its normal tilted off the
+closing axis) that includes normal force, which no cone bounds, so a ratio a little over 1 is a
+violation only where the part's touched faces are parallel to the pads (a console's sides, a box's). Contact v3.1 clamped friction at mu times each
 sample's explicit spring force; a crowned pad on a flat face made that force chatter, and designed
 fingers held consoles at up to 3.4 x the cone (README, "Contact v3.2").
 """
