@@ -411,14 +411,22 @@ def implicit_rows(
 
 
 @wp.func
+def normal_share(f: wp.vec3, imp: wp.vec3, n: wp.vec3, r: wp.vec3, slide_sign: float):
+    """One contact's normal force and the implicit row of its change: the implicit step resolves the force
+    as f_n - imp_n (j . dv) with the contact's normal row j = (n, r x n, -sign n_x) (``implicit_rows``), and
+    ``contact_solve`` evaluates a pair's sum of it for the next step's friction cone (``pair_force``).
+    Returns ((f_n [N], imp_n j_slide [N s/m]), imp_n (n, r x n))."""
+    return (wp.vec2(wp.dot(f, n), -slide_sign * n[0] * imp[0]),
+            wp.spatial_vector(imp[0] * n, imp[0] * wp.cross(r, n)))
+
+
+@wp.func
 def add_normal(world: int, slot: int, f: wp.vec3, imp: wp.vec3, n: wp.vec3, r: wp.vec3, slide_sign: float,
                normal_out: wp.array2d[wp.vec2], normal_row_out: wp.array2d[wp.spatial_vector]):
-    """Atomically add one contact's normal force and the implicit row of its change to its slot: the
-    implicit step resolves the force as f_n - imp_n (j . dv) with the contact's normal row j = (n, r x n,
-    -sign n_x) (``implicit_rows``), and ``contact_solve`` evaluates the slot's sum of it for the next
-    step's friction cone (``pair_force``). normal_out: (sum f_n [N], sum imp_n j_slide [N s/m])."""
-    wp.atomic_add(normal_out, world, slot, wp.vec2(wp.dot(f, n), -slide_sign * n[0] * imp[0]))
-    wp.atomic_add(normal_row_out, world, slot, wp.spatial_vector(imp[0] * n, imp[0] * wp.cross(r, n)))
+    """Atomically add one contact's ``normal_share`` to its slot's."""
+    force_n, row = normal_share(f, imp, n, r, slide_sign)
+    wp.atomic_add(normal_out, world, slot, force_n)
+    wp.atomic_add(normal_row_out, world, slot, row)
 
 
 @wp.func
@@ -426,7 +434,8 @@ def add_floor(world: int, f: wp.vec3, tau: wp.vec3, imp: wp.vec3, n: wp.vec3, r:
               floor_mat_out: wp.array2d[wp.mat33], floor_wrench_out: wp.array[wp.spatial_vector]):
     """Atomically add one floor contact's wrench and implicit blocks (the share of ``implicit_mat`` and
     ``wrench`` that is the floor's) to its world's: ``contact_solve`` takes them out again where the
-    floor would pull the object down."""
+    floor would pull the object down. The taped kernel's, one contact a thread; ``eval_object_samples``
+    sums its floor contacts itself."""
     a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
         imp, n, r, 0.0, wp.mat33(), wp.mat33(), wp.mat33(), wp.vec3(0.0), wp.vec3(0.0), 0.0)
     wp.atomic_add(floor_mat_out, world, 0, a_ll * dt)
@@ -598,6 +607,12 @@ def eval_object_samples(
     a_as = wp.vec3(0.0)
     a_ss = float(0.0)
     hand_imp = wp.vec3(0.0)
+    # The floor's share of the implicit blocks (times dt, as ``implicit_mat``) and of the wrench, kept apart
+    # for ``contact_solve`` to take out.
+    floor_ll = wp.mat33()
+    floor_la = wp.mat33()
+    floor_aa = wp.mat33()
+    floor_wrench = wp.spatial_vector()
     for c in range(m):
         i = contact_index[world, c]
         j = start + i
@@ -632,9 +647,20 @@ def eval_object_samples(
                 torque += wp.cross(r, f) + tau
                 add_normal(world, pair, f, imp, n, r, slide_sign, normal_out, normal_row_out)
                 if pair == PAIR_FLOOR:
-                    add_floor(world, f, tau, imp, n, r, dt, floor_mat_out, floor_wrench_out)
-                a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
-                    imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
+                    # The floor's rows once, into the world's blocks and into the floor's own share (the
+                    # floor has no slide coupling: slide_sign 0 leaves its slide rows zero).
+                    t_ll, t_la, t_aa, t_ls, t_as, t_ss = implicit_rows(
+                        imp, n, r, slide_sign, wp.mat33(), wp.mat33(), wp.mat33(), wp.vec3(0.0), wp.vec3(0.0), 0.0)
+                    a_ll += t_ll
+                    a_la += t_la
+                    a_aa += t_aa
+                    floor_ll += t_ll * dt
+                    floor_la += t_la * dt
+                    floor_aa += t_aa * dt
+                    floor_wrench += wp.spatial_vector(f, wp.cross(r, f) + tau)
+                else:
+                    a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
+                        imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
                 if pair != PAIR_FLOOR:
                     hand_force -= f
                     hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
@@ -654,6 +680,10 @@ def eval_object_samples(
     wp.atomic_add(hand_force_out, world, hand_force)
     add_implicit(world, a_ll * dt, a_la * dt, a_aa * dt, a_ls * dt, a_as * dt, a_ss * dt, hand_imp * dt,
                  implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
+    wp.atomic_add(floor_mat_out, world, 0, floor_ll)
+    wp.atomic_add(floor_mat_out, world, 1, floor_la)
+    wp.atomic_add(floor_mat_out, world, 2, floor_aa)
+    wp.atomic_add(floor_wrench_out, world, floor_wrench)
     if deepest > 0.0:
         wp.atomic_max(penetration_out, world, deepest)
         if in_hold:
@@ -945,6 +975,8 @@ def eval_finger_samples(
     a_as = wp.vec3(0.0)
     a_ss = float(0.0)
     hand_imp = wp.vec3(0.0)
+    normal_sum = wp.vec2(0.0)
+    normal_row = wp.spatial_vector()
     for c in range(m):
         i = contact_index[world, finger, c]
         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
@@ -969,7 +1001,9 @@ def eval_finger_samples(
             tw_new = tw_f
             force += f
             torque += wp.cross(r, f) + tau
-            add_normal(world, SLOT_FINGER + finger, f, imp, n, r, slide_sign, normal_out, normal_row_out)
+            force_n, row = normal_share(f, imp, n, r, slide_sign)
+            normal_sum += force_n
+            normal_row += row
             a_ll, a_la, a_aa, a_ls, a_as, a_ss = implicit_rows(
                 imp, n, r, slide_sign, a_ll, a_la, a_aa, a_ls, a_as, a_ss)
             hand_imp += imp[1] * wp.vec3(1.0) + (imp[0] - imp[1]) * wp.cw_mul(n, n)
@@ -980,6 +1014,8 @@ def eval_finger_samples(
     wp.atomic_add(wrench_out, world, wp.spatial_vector(force, torque))
     wp.atomic_add(finger_force_out, world, -slide_sign * force[0])
     wp.atomic_add(hand_force_out, world, -force)
+    wp.atomic_add(normal_out, world, SLOT_FINGER + finger, normal_sum)
+    wp.atomic_add(normal_row_out, world, SLOT_FINGER + finger, normal_row)
     add_implicit(world, a_ll * dt, a_la * dt, a_aa * dt, a_ls * dt, a_as * dt, a_ss * dt, hand_imp * dt,
                  implicit_mat_out, implicit_vec_out, implicit_slide_out, hand_implicit_out)
     if deepest > 0.0:

@@ -403,7 +403,8 @@ class TrialSimulator:
         if differentiable:
             self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction)
         else:
-            wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:11], device=dev)
+            # Every per-step accumulator; the last two, the penetration maxima, run over the whole trial.
+            wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:-2], device=dev)
             wp.launch(
                 fc.eval_object_samples, dim=W,
                 inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
