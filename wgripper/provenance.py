@@ -6,6 +6,8 @@ GEN model (``model.json``, ``train_state.pt``) records
     protocol_version   wgripper.config.PROTOCOL_VERSION when it was made (docs/protocol.md)
     design_space       DesignSpace.describe(), e.g. {"kind": "bernstein-heightfield", "grid": [5, 5],
                        "mirrored": false, "h_range_m": [-0.01, 0.025]}
+    contact_revision   wgripper.config.CONTACT_REVISION, e.g. "3.3" (recorded, not checked: the
+                       revisions within a version are numerics, and a run says which it was made with)
 
 An artefact without ``protocol_version`` was made before versions were recorded, under PROTOCOL v1.
 Labels, scores and models of one version are not evidence about another (the contact, the hand and the
@@ -18,15 +20,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .config import PROTOCOL_VERSION
+from .config import CONTACT_REVISION, PROTOCOL_VERSION
 
 UNRECORDED_VERSION = 1
 """Version of an artefact that records none: everything made before versions were recorded was v1."""
 
 
 def record(space) -> dict[str, Any]:
-    """The fields an artefact made now records: {"protocol_version": ..., "design_space": {...}}."""
-    return {"protocol_version": PROTOCOL_VERSION, "design_space": space.describe()}
+    """The fields an artefact made now records: {"protocol_version": ..., "design_space": {...},
+    "contact_revision": ...}."""
+    return {"protocol_version": PROTOCOL_VERSION, "design_space": space.describe(),
+            "contact_revision": CONTACT_REVISION}
 
 
 def version_of(data: Any, source: str) -> int:

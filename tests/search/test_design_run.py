@@ -88,7 +88,7 @@ def test_mirrored_design_run_end_to_end(tmp_path, capsys):
     import dataclasses
 
     from wgripper.cli import main
-    from wgripper.config import PROTOCOL_VERSION
+    from wgripper.config import CONTACT_REVISION, PROTOCOL_VERSION
 
     cfg = dataclasses.replace(CFG, search=dataclasses.replace(BUDGETS["tiny"], generations=1, mirrored=True))
     stages = []
@@ -97,6 +97,10 @@ def test_mirrored_design_run_end_to_end(tmp_path, capsys):
     best = json.loads((tmp_path / "m" / "best_design.json").read_text())
     assert len(best["design"]) == 25 and best["design_space"]["mirrored"] is True
     assert summary["protocol_version"] == PROTOCOL_VERSION and summary["design_space"]["mirrored"] is True
+    # The contact revision is recorded in each of the run's files, and its config.toml still loads.
+    assert summary["contact_revision"] == best["contact_revision"] == CONTACT_REVISION
+    assert "contact_revision" in (tmp_path / "m" / "config.toml").read_text()
+    assert DesignRunConfig.from_toml(tmp_path / "m" / "config.toml") == cfg
     assert summary["neutral"]["trials"] == summary["cl"]["trials"] > 0 and summary["fingers"]["checks_pass"]
     # The CLI's reevaluate wraps design_run.reevaluate.
     assert main(["reevaluate", str(tmp_path / "m"), "--trials", "1"]) == 0

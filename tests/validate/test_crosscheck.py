@@ -39,6 +39,9 @@ def test_crosscheck_reports_labels_of_both_engines(bench):
     for stage in ("mujoco:flat", "mujoco:designed", "mujoco_nudged:flat"):
         assert (stage, 0, 4) in calls and (stage, 4, 4) in calls
     assert len(rep["trials"]) == 4
+    from wgripper.config import CONTACT_REVISION, PROTOCOL_VERSION
+
+    assert (rep["protocol_version"], rep["contact_revision"]) == (PROTOCOL_VERSION, CONTACT_REVISION)
     row = rep["trials"][0]
     assert row["object"] == objs[0].name and row["trial"] == 0
     for k in ("flat", "designed"):

@@ -237,6 +237,17 @@ def test_bad_inputs_name_themselves(cube):
         mr.run_mujoco_trials(cube, sc, np.ones((2, 5, 5)), "design")
     with pytest.raises(ValueError, match="scenario.position"):
         mr.run_mujoco_trials(cube * 2, sc, SPACE.to_control(SPACE.neutral), "design")
+    with pytest.raises(ValueError, match="impratio"):
+        mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), "design", impratio=0.5)
+    with pytest.raises(ValueError, match="noslip_iterations"):
+        mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), "design", noslip_iterations=2.5)
+
+
+def test_solver_settings_reach_the_model():
+    # scripts/reference_settings.py replays trials under other solver settings: they must be the model's.
+    for kw, (impratio, noslip) in (({}, (mr.IMPRATIO, 0)), ({"impratio": 100.0, "noslip_iterations": 20}, (100.0, 20))):
+        m = mujoco.MjModel.from_xml_string(f"<mujoco>{mr.solver_xml(0.5, 0.005, 1e-4, **kw)}</mujoco>")
+        assert (m.opt.timestep, m.opt.impratio, m.opt.noslip_iterations) == (1e-4, impratio, noslip)
 
 
 def _sliding_box_lift(dt: float) -> float:

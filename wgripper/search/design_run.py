@@ -290,6 +290,7 @@ class DesignRunConfig:
         """
         data = read_toml(path)
         data.pop("protocol_version", None)
+        data.pop("contact_revision", None)
         desc = data.pop("design_space", None)
         cfg = dataclass_from_dict(cls, data, str(path))
         if desc is not None:

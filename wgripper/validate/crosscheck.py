@@ -17,7 +17,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..config import Preset, get_preset
+from ..config import CONTACT_REVISION, PROTOCOL_VERSION, Preset, get_preset
 from ..gripper.design import DesignSpace
 from ..objects.mesh import PreparedObject
 from ..sim.scenario import Scenario, make_scenario
@@ -192,6 +192,7 @@ def crosscheck(
         "objects": [g.summary() for g in geometries],
         "object_count": len(objects), "trials_per_object": int(trials), "seed": seed,
         "difficulty": difficulty, "preset": p.name, "shake_turn_limit": p.trial.shake_turn_limit,
+        "protocol_version": PROTOCOL_VERSION, "contact_revision": CONTACT_REVISION,
         "trials": rows,
         "agreement": {k: _agreement(wg[k]["grasp"], wg[k]["shake"], mj[k]["grasp"], mj[k]["shake"]) for k in DESIGNS},
         "success": {"wgripper": {k: table(wg[k]) for k in DESIGNS}, "mujoco": {k: table(mj[k]) for k in DESIGNS}},

@@ -491,11 +491,17 @@ class _Env:
     bodies_finger: tuple[int, int]
 
 
-def solver_xml(mu: float, torsion_length: float, dt: float = DT) -> str:
+def solver_xml(mu: float, torsion_length: float, dt: float = DT, impratio: float = IMPRATIO,
+               noslip_iterations: int = 0) -> str:
     """The MJCF ``<option>`` and geom ``<default>`` of every reference model: time step, integrator, cone,
-    solver, and each contact's friction mu, torsion mu x torsion_length (condim 4) and solref."""
-    return f"""  <option timestep="{_f(dt)}" integrator="implicitfast" cone="elliptic" impratio="{_f(IMPRATIO)}"
-          solver="Newton" iterations="{SOLVER_ITERATIONS}" ls_iterations="{LS_ITERATIONS}" gravity="0 0 -9.81"/>
+    solver, and each contact's friction mu, torsion mu x torsion_length (condim 4) and solref.
+
+    impratio and noslip_iterations are MuJoCo's (frictional over normal impedance; iterations of the
+    post-solve that removes the soft constraints' slip, 0 = off): the reference runs at the defaults, and
+    ``scripts/reference_settings.py`` checks that a verdict does not hang on them."""
+    noslip = f' noslip_iterations="{noslip_iterations}"' if noslip_iterations else ""
+    return f"""  <option timestep="{_f(dt)}" integrator="implicitfast" cone="elliptic" impratio="{_f(impratio)}"
+          solver="Newton" iterations="{SOLVER_ITERATIONS}" ls_iterations="{LS_ITERATIONS}"{noslip} gravity="0 0 -9.81"/>
   <default>
     <geom friction="{_f(mu)} {_f(mu * torsion_length)} {_f(ROLLING_FRICTION)}" condim="4" solref="{_f(SOLREF_TIMECONST)} 1"/>
   </default>"""
@@ -509,9 +515,11 @@ def build_mjcf(
     fingers: tuple[FingerPieces, FingerPieces],
     trial: TrialConfig,
     dt: float = DT,
+    impratio: float = IMPRATIO,
+    noslip_iterations: int = 0,
 ) -> str:
     """MJCF text of one model: environment e replays (object, trial) ``pairs[e]`` at x = e * SPACING,
-    stepped at ``dt`` [s]."""
+    stepped at ``dt`` [s], with ``solver_xml``'s impratio and noslip_iterations."""
     mu = trial.mu
     used = sorted({o for o, _ in pairs})
     assets = []
@@ -562,7 +570,7 @@ def build_mjcf(
     nl = "\n"
     return f"""<mujoco model="wgripper_reference">
   <compiler angle="radian" autolimits="true"/>
-{solver_xml(mu, trial.torsion_length, dt)}
+{solver_xml(mu, trial.torsion_length, dt, impratio, noslip_iterations)}
   <size memory="{memory}M"/>
   <asset>
 {nl.join(assets)}
@@ -634,6 +642,8 @@ def run_mujoco_trials(
     progress_fn: Callable[[int, int], None] | None = None,
     record_every: int = 0,
     dt: float = DT,
+    impratio: float = IMPRATIO,
+    noslip_iterations: int = 0,
 ) -> MujocoTrials:
     """Replay every (object, trial) of ``scenario`` with one design in MuJoCo.
 
@@ -649,6 +659,8 @@ def run_mujoco_trials(
         progress_fn: called as progress_fn(trials_done, trials_total) after each model.
         dt: MuJoCo's time step [s] (default ``DT``); the contact's solref time constant stays
             ``SOLREF_TIMECONST``, so a smaller step integrates the same contact model more finely.
+        impratio, noslip_iterations: MuJoCo's solver options (``solver_xml``); the reference's are the
+            defaults, others are for checking that a verdict does not hang on them.
         record_every: if > 0, ``info['trajectory']`` holds every record_every-th step's object pose and palm
             position ('time' [n], 'body_q' [n, O, T, 7]: position relative to the environment's hand axis
             and quaternion x y z w, as ``sim.trials.run_trials(record_every=...)`` records them; 'hand'
@@ -663,6 +675,10 @@ def run_mujoco_trials(
         raise ValueError(f"envs_per_model must be a positive integer, got {envs_per_model!r}")
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 0):
         raise ValueError(f"record_every must be a non-negative integer, got {record_every!r}")
+    if not (isinstance(impratio, (float, int)) and 1.0 <= impratio <= 1e4):
+        raise ValueError(f"impratio must be in [1, 1e4] (MuJoCo's frictional over normal impedance), got {impratio!r}")
+    if not (isinstance(noslip_iterations, (int, np.integer)) and 0 <= noslip_iterations <= 1000):
+        raise ValueError(f"noslip_iterations must be an integer in [0, 1000], got {noslip_iterations!r}")
     if not (isinstance(dt, (float, int)) and 0.0 < dt <= SOLREF_TIMECONST / 2):
         raise ValueError(f"dt must be in (0, {SOLREF_TIMECONST / 2:g}] s (MuJoCo stiffens no contact whose "
                          f"time constant {SOLREF_TIMECONST:g} s is under 2 dt), got {dt!r}")
@@ -690,7 +706,8 @@ def run_mujoco_trials(
     for start in range(0, len(pairs_all), envs_per_model):
         pairs = pairs_all[start:start + envs_per_model]
         t0 = time.perf_counter()
-        m = mujoco.MjModel.from_xml_string(build_mjcf(objects, geometries, scenario, pairs, fingers, trial, dt))
+        m = mujoco.MjModel.from_xml_string(build_mjcf(objects, geometries, scenario, pairs, fingers, trial, dt,
+                                                      impratio, noslip_iterations))
         d = mujoco.MjData(m)
         envs = [
             _Env(e, o, k, m.joint(f"hx{e}").qposadr[0],
@@ -786,7 +803,8 @@ def run_mujoco_trials(
             progress_fn(min(start + envs_per_model, len(pairs_all)), len(pairs_all))
     info = {"engine": "mujoco", "version": mujoco.__version__, "models": models, "envs_per_model": envs_per_model,
             "dt": dt, "solref_timeconst": SOLREF_TIMECONST,
-            "solver": f"Newton it={SOLVER_ITERATIONS} ls={LS_ITERATIONS} elliptic impratio={IMPRATIO:g} implicitfast",
+            "solver": f"Newton it={SOLVER_ITERATIONS} ls={LS_ITERATIONS} elliptic impratio={impratio:g} implicitfast"
+                      + (f" noslip={noslip_iterations}" if noslip_iterations else ""),
             "threads": 1}
     if record_every:
         info["trajectory"] = {"time": rec_steps * dt, "body_q": traj_q, "hand": traj_hand}
