@@ -26,28 +26,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from replay_labels import report_inputs  # noqa: E402
 
-KEYS = {"dt": float, "impratio": float, "noslip_iterations": int, "field_tolerance": float}
-"""The variant keys and their types (``run_mujoco_trials`` arguments)."""
-
-
-def parse_variants(text: str) -> list[dict]:
-    """'dt=1e-4;impratio=100,noslip_iterations=10' -> [{'dt': 1e-4}, {'impratio': 100.0, ...}]."""
-    out = []
-    for part in filter(None, (p.strip() for p in text.split(";"))):
-        v = {}
-        for kv in filter(None, (x.strip() for x in part.split(","))):
-            key, sep, val = kv.partition("=")
-            if not sep or key not in KEYS:
-                raise ValueError(f"variant {part!r}: expected KEY=VALUE with KEY one of {sorted(KEYS)}, got {kv!r}")
-            try:
-                v[key] = KEYS[key](val)
-            except ValueError:
-                kind = "an integer" if KEYS[key] is int else "a number"
-                raise ValueError(f"variant {part!r}: {key} must be {kind}, got {val!r}") from None
-        out.append(v)
-    return out
-
-
 def _slide_mm(times: np.ndarray, rel: np.ndarray, grasp: np.ndarray) -> float | None:
     """Median over grasped trials of how far the object sank in the hand from t = 2.0 s to the end [mm];
     rel: [n, O, T, 3] object position minus palm position."""
@@ -115,7 +93,9 @@ def main(argv: list[str] | None = None) -> int:
     if not fingers or set(fingers) - {"flat", "designed"}:
         p.error(f"--fingers must list flat and/or designed, got {a.fingers!r}")
     try:
-        variants = parse_variants(a.variants)
+        from wgripper.validate.mujoco_ref import parse_solver_variants
+
+        variants = parse_solver_variants(a.variants)
         rep = json.loads(a.report.read_text())
         quiet_warp()
         rows = [replay(rep, f, [o for o in a.objects.split(",") if o] or None, variants) for f in fingers]

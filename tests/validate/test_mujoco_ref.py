@@ -243,6 +243,28 @@ def test_bad_inputs_name_themselves(cube):
         mr.run_mujoco_trials(cube, sc, SPACE.to_control(SPACE.neutral), "design", noslip_iterations=2.5)
 
 
+def test_solver_variants_parse_and_bad_ones_name_themselves():
+    assert mr.parse_solver_variants("dt=1e-4;impratio=100,noslip_iterations=10;") == [
+        {"dt": 1e-4}, {"impratio": 100.0, "noslip_iterations": 10}]
+    with pytest.raises(ValueError, match="KEY one of"):
+        mr.parse_solver_variants("solref=0.01")
+    with pytest.raises(ValueError, match="noslip_iterations must be an integer"):
+        mr.parse_solver_variants("noslip_iterations=ten")
+
+
+def test_a_trial_replays_under_a_solver_variant(cube):
+    # A cube lifted without a shake is held at the reference's settings and with a stiffer friction and
+    # MuJoCo's noslip post-solve (scripts/reference_settings.py's path), and the run says which it used.
+    sc = make_scenario(cube, 1, get_preset("design").trial, 0.0, seed=0)
+    control = SPACE.to_control(SPACE.neutral)
+    (variant,) = mr.parse_solver_variants("impratio=100,noslip_iterations=5")
+    ref = mr.run_mujoco_trials(cube, sc, control, "design")
+    var = mr.run_mujoco_trials(cube, sc, control, "design", **variant)
+    assert ref.grasp.all() and var.grasp.all()
+    assert "impratio=10 " in ref.info["solver"] and "noslip" not in ref.info["solver"]
+    assert "impratio=100 " in var.info["solver"] and var.info["solver"].endswith("noslip=5")
+
+
 def test_solver_settings_reach_the_model():
     # scripts/reference_settings.py replays trials under other solver settings: they must be the model's.
     for kw, (impratio, noslip) in (({}, (mr.IMPRATIO, 0)), ({"impratio": 100.0, "noslip_iterations": 20}, (100.0, 20))):

@@ -491,6 +491,32 @@ class _Env:
     bodies_finger: tuple[int, int]
 
 
+SOLVER_VARIANT_KEYS = {"dt": float, "impratio": float, "noslip_iterations": int, "field_tolerance": float}
+"""The ``run_mujoco_trials`` settings a replay may vary to check that a verdict does not hang on them
+(``scripts/reference_settings.py``), with their types."""
+
+
+def parse_solver_variants(text: str) -> list[dict]:
+    """'dt=1e-4;impratio=100,noslip_iterations=10' -> [{'dt': 1e-4}, {'impratio': 100.0, 'noslip_iterations':
+    10}]: variants separated by ';', each a comma list of KEY=VALUE of ``SOLVER_VARIANT_KEYS``."""
+    out = []
+    for part in filter(None, (p.strip() for p in text.split(";"))):
+        v = {}
+        for kv in filter(None, (x.strip() for x in part.split(","))):
+            key, sep, val = kv.partition("=")
+            if not sep or key not in SOLVER_VARIANT_KEYS:
+                raise ValueError(f"variant {part!r}: expected KEY=VALUE with KEY one of "
+                                 f"{sorted(SOLVER_VARIANT_KEYS)}, got {kv!r}")
+            kind = SOLVER_VARIANT_KEYS[key]
+            try:
+                v[key] = kind(val)
+            except ValueError:
+                raise ValueError(f"variant {part!r}: {key} must be "
+                                 f"{'an integer' if kind is int else 'a number'}, got {val!r}") from None
+        out.append(v)
+    return out
+
+
 def solver_xml(mu: float, torsion_length: float, dt: float = DT, impratio: float = IMPRATIO,
                noslip_iterations: int = 0) -> str:
     """The MJCF ``<option>`` and geom ``<default>`` of every reference model: time step, integrator, cone,
