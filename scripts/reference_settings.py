@@ -26,7 +26,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from replay_labels import report_inputs  # noqa: E402
 
-def _slide_mm(times: np.ndarray, rel: np.ndarray, grasp: np.ndarray) -> float | None:
+
+def _agree(a, b) -> dict:
+    """Per-trial agreement of two replays' (grasp, shake) label arrays."""
+    return {"grasp": float((a[0] == b[0]).mean()), "shake": float((a[1] == b[1]).mean())}
+
+
+def _sink_mm(times: np.ndarray, rel: np.ndarray, grasp: np.ndarray) -> float | None:
     """Median over grasped trials of how far the object sank in the hand from t = 2.0 s to the end [mm];
     rel: [n, O, T, 3] object position minus palm position."""
     i0 = int(np.argmin(np.abs(times - 2.0)))
@@ -51,7 +57,7 @@ def replay(rep: dict, fingers: str, objects: list[str] | None, variants: list[di
                       record_every=5)
     traj = ours.info["trajectory"]
     wg = {"grasp": float(ours.grasp.mean()), "shake": float(ours.shake.mean()),
-          "sink_mm": _slide_mm(traj["time"], traj["body_q"][:, 0, ..., :3] - traj["hand"][:, 0], ours.grasp[0])}
+          "sink_mm": _sink_mm(traj["time"], traj["body_q"][:, 0, ..., :3] - traj["hand"][:, 0], ours.grasp[0])}
     geometries = [object_geometry(o) for o in objs]
     control = space.to_control(u)
     rows, ref = [], None
@@ -61,15 +67,13 @@ def replay(rep: dict, fingers: str, objects: list[str] | None, variants: list[di
                               record_every=max(1, int(round(0.01 / dt))), **v)
         t = r.info["trajectory"]
         row = {"settings": v or "reference", "grasp": float(r.grasp.mean()), "shake": float(r.shake.mean()),
-               "sink_mm": _slide_mm(t["time"], t["body_q"][..., :3] - t["hand"], r.grasp),
+               "sink_mm": _sink_mm(t["time"], t["body_q"][..., :3] - t["hand"], r.grasp),
                "unstable_trials": int(r.unstable.sum())}
         if ref is None:
             ref = r
-            row["agreement_with_wgripper"] = {"grasp": float((r.grasp == ours.grasp[0]).mean()),
-                                              "shake": float((r.shake == ours.shake[0]).mean())}
+            row["agreement_with_wgripper"] = _agree((r.grasp, r.shake), (ours.grasp[0], ours.shake[0]))
         else:
-            row["agreement_with_reference"] = {"grasp": float((r.grasp == ref.grasp).mean()),
-                                               "shake": float((r.shake == ref.shake).mean())}
+            row["agreement_with_reference"] = _agree((r.grasp, r.shake), (ref.grasp, ref.shake))
         rows.append(row)
         print(f"{fingers} {row['settings']}: shake {row['shake']:.3f}", file=sys.stderr)
     return {"fingers": fingers, "objects": [o.name for o in objs], "trials": int(ours.grasp.size),
