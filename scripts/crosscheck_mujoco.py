@@ -64,6 +64,8 @@ def main(argv=None) -> int:
     p.add_argument("--resamples", type=int, default=2000, help="bootstrap resamples (default: %(default)s)")
     p.add_argument("--mujoco-dt", type=float, default=None, metavar="S",
                    help="MuJoCo's time step [s] (default: wgripper.validate.mujoco_ref.DT)")
+    p.add_argument("--bullet", action="store_true",
+                   help="also replay the trials in Bullet, the second reference (needs pybullet)")
     p.add_argument("--envs", type=int, default=16, help="MuJoCo trials per model (default: %(default)s)")
     p.add_argument("--device", default=None, help="Warp device of the wgripper run, e.g. cpu or cuda:0")
     p.add_argument("--out", default=None, help="also write the JSON to this file")
@@ -81,7 +83,7 @@ def main(argv=None) -> int:
     from wgripper.cli_common import stage_bars
 
     common = dict(nudge=args.nudge, nudge_angle=args.nudge_angle, resamples=args.resamples,
-                  envs_per_model=args.envs, device=args.device, progress_fn=stage_bars())
+                  envs_per_model=args.envs, device=args.device, progress_fn=stage_bars(), bullet=args.bullet)
     if args.mujoco_dt is not None:
         common["mujoco_dt"] = args.mujoco_dt
     over = {} if args.shake_turn_limit is None else {"shake_turn_limit": args.shake_turn_limit}

@@ -47,8 +47,12 @@ def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path, t
     assert cfg.hidden == 16 and (tmp_path / "m" / "curves.png").is_file()
     from wgripper.config import PROTOCOL_VERSION
 
+    from wgripper.config import CONTACT_REVISION
+
     recorded = json.loads((tmp_path / "m" / "model.json").read_text())
     assert recorded["protocol_version"] == PROTOCOL_VERSION and recorded["design_space"]["mirrored"] is False
+    # The contact revision of the training data, from the dataset's meta.json (made now: the current one).
+    assert recorded["contact_revision"] == CONTACT_REVISION
     saved = json.loads((tmp_path / "m" / "report.json").read_text())
     assert saved["train_rows"] == rep["train_rows"]
 

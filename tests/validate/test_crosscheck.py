@@ -97,3 +97,24 @@ def test_turn_in_hand_measures_rotation_from_the_grasp_test():
     np.testing.assert_allclose(np.abs(axis), [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], atol=1e-9)
     with pytest.raises(ValueError, match="no sample at t = 2.0"):
         turn_in_hand(times + 0.05, quat)
+
+
+def test_crosscheck_with_the_second_reference(bench):
+    """bullet=True: Bullet's labels beside the other two in every row, its agreement with each, its success
+    and its gain with an interval over objects."""
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pybullet")
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.validate.crosscheck import crosscheck
+
+    space = DesignSpace()
+    objs = bench.objects[:2]
+    rep = crosscheck(objs, space.neutral, 1, "design", difficulty=0.0, seed=0, resamples=100, bullet=True)
+    assert len(rep["trials"]) == 2
+    for k in ("flat", "designed"):
+        assert set(rep["trials"][0][k]) == {"wgripper", "mujoco", "bullet"}
+        # flat fingers on both sides, a cube held hard without a shake: every engine holds it
+        assert rep["success"]["bullet"][k]["grasp"] == 1.0
+        assert rep["agreement_bullet"][k]["mujoco"]["grasp"] == 1.0
+    assert rep["gain"]["bullet"]["score"] == 0.0
+    assert rep["bullet"]["engine"] == "bullet"

@@ -407,6 +407,17 @@ def read_meta(path: str | Path) -> dict:
     return json.loads(file.read_text())
 
 
+def dataset_contact_revision(path: str | Path) -> str | None:
+    """The contact revision a dataset was simulated under (``config.CONTACT_REVISION`` when it was made), None
+    if its meta.json records none (datasets made before session 17) or is missing."""
+    path = Path(path)
+    file = path / META_FILE if path.is_dir() else path.parent / META_FILE
+    if not file.is_file():
+        return None
+    value = json.loads(file.read_text()).get("contact_revision")
+    return None if value is None else str(value)
+
+
 def dataset_version(path: str | Path) -> int:
     """The protocol version a dataset was simulated under (1 if its meta.json records none or is missing)."""
     path = Path(path)

@@ -17,6 +17,7 @@ Log format (CSV with a header, one row a trial; docs/refine.md):
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -120,8 +121,8 @@ def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int
     """Adapt a GEN to a real log: node positions only (weights frozen), then optionally the decoder.
 
     A ``holdout`` share of the log's rows is kept out of adaptation and reports accuracy before and after.
-    Writes OUT as a model folder (model.pt, model.json, keeping the source model's protocol version)
-    plus adapt.json. ``device`` is the torch device of the model and the rows.
+    Writes OUT as a model folder (model.pt, model.json, keeping the source model's protocol version and
+    contact revision) plus adapt.json. ``device`` is the torch device of the model and the rows.
     """
     import torch
 
@@ -152,7 +153,8 @@ def adapt(model_dir: str | Path, log: str | Path, out: str | Path, *, steps: int
     after = evaluate(model, batches, splits)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    save_model(model, cfg, out, protocol_version=version)
+    source = json.loads((Path(model_dir) / "model.json").read_text())
+    save_model(model, cfg, out, protocol_version=version, contact_revision=source.get("contact_revision"))
     report = {"model": str(model_dir), "log": str(log), "rows": int(len(order)), "adapt_rows": int(len(fit)),
               "holdout_rows": int(len(hold)), "steps": steps, "decoder_steps": decoder_steps,
               "node_shift_m": float(torch.linalg.norm(model.node_pos.detach() - nodes_before, dim=1).mean()),

@@ -21,7 +21,7 @@ from .. import provenance
 from ..config import PROTOCOL_VERSION, check_positive_int
 from ..gripper.design import DesignSpace
 from ..util import atomic_write_bytes, check_device, write_json
-from .data import dataset_version, load_columns
+from .data import dataset_contact_revision, dataset_version, load_columns
 from .gen import MODELS
 from .points import FLAG_LEFT, FLAG_OBJECT, FLAG_RIGHT, finger_cloud, finger_flags, pad_samples
 
@@ -211,6 +211,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = load_columns(data_dir)
+    contact_revision = dataset_contact_revision(data_dir)
     batches = Batches(data).to(device)
     splits = split_indices(data, cfg.val_fraction, cfg.seed)
     model = build_model(cfg).to(device)
@@ -268,7 +269,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         if val < best:
             best = val
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
-            save_model(model, cfg, out)
+            save_model(model, cfg, out, contact_revision=contact_revision)
         _save_state(out / TRAIN_STATE, {"epoch": epoch + 1, "model": model.state_dict(), "opt": opt.state_dict(),
                                         "sched": sched.state_dict(), "rng": rng.bit_generator.state,
                                         "history": history, "best": best, "best_state": best_state,
@@ -294,11 +295,13 @@ def _save_state(path: Path, state: dict) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def save_model(model, cfg: TrainConfig, out: Path, protocol_version: int = PROTOCOL_VERSION) -> None:
-    """model.pt (state dict) and model.json (the TrainConfig, the protocol version of the training data
-    and the design space the model reads designs in)."""
+def save_model(model, cfg: TrainConfig, out: Path, protocol_version: int = PROTOCOL_VERSION,
+               contact_revision: str | None = None) -> None:
+    """model.pt (state dict) and model.json (the TrainConfig, the protocol version and, where its dataset
+    records one, the contact revision of the training data, and the design space the model reads designs in)."""
     _save_state(out / "model.pt", model.state_dict())
-    write_json(out / "model.json", {**asdict(cfg), "protocol_version": protocol_version,
+    extra = {} if contact_revision is None else {"contact_revision": contact_revision}
+    write_json(out / "model.json", {**asdict(cfg), "protocol_version": protocol_version, **extra,
                                     "design_space": DesignSpace().describe()})
 
 
@@ -317,6 +320,7 @@ def load_model(model_dir: str | Path, device: str = "cpu"):
         raise FileNotFoundError(f"{model_dir}: no model.pt (train one with 'wgripper gen train')")
     raw = json.loads((model_dir / "model.json").read_text())
     raw.pop("protocol_version", None)
+    raw.pop("contact_revision", None)
     if "design_space" in raw:
         DesignSpace.from_description(raw.pop("design_space"), f"{model_dir / 'model.json'}: design_space")
     raw.setdefault("point_pool", False)  # models saved before the option existed

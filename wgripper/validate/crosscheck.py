@@ -98,6 +98,7 @@ def crosscheck(
     device: str | None = None,
     progress_fn: Callable[[str, int, int], None] | None = None,
     mujoco_dt: float = MUJOCO_DT,
+    bullet: bool = False,
 ) -> dict:
     """Run flat and designed fingers on the same trials in wgripper and MuJoCo and compare them.
 
@@ -119,6 +120,8 @@ def crosscheck(
         progress_fn: called as progress_fn(stage, done, total) with stage 'object geometry' (objects),
             'mujoco:flat' etc. (trials).
         mujoco_dt: MuJoCo's time step [s] (``mujoco_ref.DT`` by default).
+        bullet: also replay the trials in Bullet, the second reference (``bullet_ref``; pybullet): its labels
+            go in every row, and 'agreement_bullet', 'success' and 'gain' gain a 'bullet' entry.
 
     Returns:
         A JSON-ready dict: 'trials' (per-trial labels of every engine and design), 'agreement',
@@ -173,6 +176,17 @@ def crosscheck(
                                  seed=seed, design_space=space, device=device, scenario=nudged_scenario)
         wg_nudged = {k: trial_labels(ours_nudged.grasp[i], ours_nudged.shake[i]) for i, k in enumerate(DESIGNS)}
 
+    bt = bt_runs = None
+    if bullet:
+        from .bullet_ref import run_bullet_trials
+
+        bt_runs = {}
+        for k in DESIGNS:
+            cb = None if progress_fn is None else (lambda done, total, s=f"bullet:{k}": progress_fn(s, done, total))
+            bt_runs[k] = run_bullet_trials(objects, scenario, space.to_control(vectors[k]), p, geometries=geometries,
+                                           fingers=mj_runs[k].fingers, progress_fn=cb)
+        bt = {k: trial_labels(r.grasp, r.shake) for k, r in bt_runs.items()}
+
     rows = []
     for o, obj in enumerate(objects):
         for t in range(int(trials)):
@@ -180,6 +194,8 @@ def crosscheck(
             for k in DESIGNS:
                 row[k] = {"wgripper": {"grasp": bool(wg[k]["grasp"][o, t]), "shake": bool(wg[k]["shake"][o, t])},
                           "mujoco": {"grasp": bool(mj[k]["grasp"][o, t]), "shake": bool(mj[k]["shake"][o, t])}}
+                if bt is not None:
+                    row[k]["bullet"] = {"grasp": bool(bt[k]["grasp"][o, t]), "shake": bool(bt[k]["shake"][o, t])}
                 if nudged is not None:
                     row[k]["mujoco_nudged"] = {"grasp": bool(nudged[k]["grasp"][o, t]),
                                                "shake": bool(nudged[k]["shake"][o, t])}
@@ -214,6 +230,20 @@ def crosscheck(
         "mujoco_unstable_trials": {k: int(r.unstable.sum()) for k, r in mj_runs.items()},
         "mujoco": mj_runs["flat"].info,
     }
+    if bt is not None:
+        report["agreement_bullet"] = {
+            k: {"wgripper": _agreement(wg[k]["grasp"], wg[k]["shake"], bt[k]["grasp"], bt[k]["shake"],
+                                       ("wgripper", "bullet")),
+                "mujoco": _agreement(mj[k]["grasp"], mj[k]["shake"], bt[k]["grasp"], bt[k]["shake"],
+                                     ("mujoco", "bullet"))}
+            for k in DESIGNS}
+        report["success"]["bullet"] = {k: table(bt[k]) for k in DESIGNS}
+        report["gain"]["bullet"] = paired_gains(bt["designed"], bt["flat"], resamples=resamples, seed=seed)
+        report["bullet"] = {**bt_runs["flat"].info,
+                            "sim_s": sum(r.wall_time for r in bt_runs.values()),
+                            "hold_penetration_p95_grasped_mm": {
+                                k: (float(np.quantile(r.hold_penetration[r.grasp], 0.95)) * 1e3 if r.grasp.any()
+                                    else None) for k, r in bt_runs.items()}}
     if nudged is not None:
         report["nudge"] = {"distance_m": nudge, "angle_deg": nudge_angle}
         report["self_agreement"] = {
