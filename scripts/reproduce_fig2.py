@@ -19,7 +19,9 @@ Each (dataset, method, seed) is a full design run in OUT/<dataset>-<method>-s<se
 last path component); finished runs are
 reused and interrupted ones resumed, so the script can be stopped and restarted. With --mujoco every
 run's best design is also replayed on its own held-out trials in MuJoCo (OUT/<run>/crosscheck.json,
-reused when present), and its MuJoCo gain goes beside the wgripper gain. With --reference too, each
+reused when present), and its MuJoCo gain goes beside the wgripper gain. With --bullet too, the replay
+also runs in Bullet, the second reference, and fig2.json carries its gains (bullet_gain). With
+--reference too, each
 run's design is also chosen as `wgripper reference` chooses it: among the designs the search passed
 through, in MuJoCo, on training objects (flat fingers unless one gains there with an interval above zero;
 OUT/<run>/reference_*.json), and that design's held-out gains in both engines, on the same trials, get a
@@ -84,6 +86,8 @@ def main(argv=None) -> int:
     p.add_argument("--eval-trials", type=int, default=0,
                    help="re-evaluate finished runs with this many new trials per test object (0 = the runs' own)")
     p.add_argument("--mujoco", action="store_true", help="replay every run's held-out trials in MuJoCo too")
+    p.add_argument("--bullet", action="store_true",
+                   help="with --mujoco: replay them in Bullet too, the second reference (needs pybullet)")
     p.add_argument("--reference", action="store_true",
                    help="with --mujoco: also keep each run's design as `wgripper reference` chooses it (in MuJoCo, on "
                    "training objects) and judge it on the same held-out trials in both engines")
@@ -98,6 +102,13 @@ def main(argv=None) -> int:
         p.error(f"--target-difficulty must be > 0 m/s, got {args.target_difficulty}")
     if args.reference and not args.mujoco:
         p.error("--reference needs --mujoco")
+    if args.bullet and not args.mujoco:
+        p.error("--bullet needs --mujoco")
+    if args.bullet:
+        try:
+            import pybullet  # noqa: F401
+        except ImportError:
+            p.error("--bullet needs pybullet: pip install 'wgripper[validate]'")
     methods = [m for m in args.methods.split(",") if m]
     if not methods or set(methods) - set(METHODS):
         p.error(f"--methods must be a comma-separated subset of {', '.join(METHODS)}, got {args.methods!r}")
@@ -135,9 +146,12 @@ def main(argv=None) -> int:
                 if args.eval_trials:
                     summary = {**reevaluate(run, args.eval_trials, workers=args.workers),
                                "wall_s": search["wall_s"], "simulated_trials": search["simulated_trials"]}
-                row = run_row(run, summary, method, args.mujoco, progress_fn=stage_bars(), reference=args.reference)
+                row = run_row(run, summary, method, args.mujoco, progress_fn=stage_bars(), reference=args.reference,
+                              bullet=args.bullet)
                 runs[run.name] = {"dataset": name, "method": method, "seed": seed, **row}
                 mj = f", MuJoCo {row['mujoco_gain']['score']:+.3f}" if row.get("mujoco_gain") else ""
+                if row.get("bullet_gain"):
+                    mj += f", Bullet {row['bullet_gain']['score']:+.3f}"
                 if row.get("reference"):
                     mj += (f"; kept in MuJoCo: {row['reference']['chosen']}, MuJoCo "
                            f"{row['reference']['mujoco_gain']['score']:+.3f}")

@@ -60,3 +60,23 @@ def test_the_design_kept_in_mujoco_gets_its_own_row():
     # A table where one seed lacks the stage has no such row.
     del runs["s2"]["reference"]
     assert "reference" not in fig2.aggregate(runs, [0, 1, 2], ["es"])["boxes"]["es"]
+
+
+def test_the_second_references_gain_is_carried_where_every_seed_has_it():
+    runs = {}
+    for seed, b in enumerate((0.04, -0.02, 0.10)):
+        r = _run("es", seed, 0.05, 0.9, 0.03)
+        r["bullet_gain"] = {"score": b, "score_ci": [b - 0.03, b + 0.03]}
+        runs[f"s{seed}"] = r
+    table = fig2.aggregate(runs, [0, 1, 2], ["es"])["boxes"]["es"]
+    assert table["bullet_gain"]["per_seed"] == [0.04, -0.02, 0.10]
+    assert table["bullet_gain_ci_excludes_zero"] == 2
+    md = fig2.markdown_table({"boxes": {"es": table}}, "default", [0, 1, 2])
+    assert "| boxes | ES | +0.040 [-0.020, +0.100] | 2/3 |" in md
+    del runs["s1"]["bullet_gain"]
+    assert "bullet_gain" not in fig2.aggregate(runs, [0, 1, 2], ["es"])["boxes"]["es"]
+    # A report's gains: Bullet's only where the report replayed it.
+    g = {"wgripper": {"score": 0.1, "score_ci": [0.0, 0.2]}, "mujoco": {"score": 0.05, "score_ci": [0.0, 0.1]}}
+    assert set(fig2.engine_gains(g)) == {"replay_gain", "mujoco_gain"}
+    g["bullet"] = {"score": 0.02, "score_ci": [-0.01, 0.05]}
+    assert fig2.engine_gains(g)["bullet_gain"] == g["bullet"]

@@ -56,6 +56,31 @@ def test_control_runs_read_their_plain_es_summary(tmp_path):
     assert row["designed"] == {"score": 0.8} and row["train_score"] == 0.9
 
 
+def test_a_bullet_row_replays_a_cross_check_that_has_no_bullet_replay(tmp_path, monkeypatch):
+    """run_row(bullet=True): a RUN/crosscheck.json without Bullet's gain is made again with Bullet (the
+    replay stubbed here); one with it is read as it is."""
+    import wgripper.validate.crosscheck as cc
+
+    g = {"score": 0.1, "score_ci": [0.0, 0.2]}
+    agreement = {d: {"grasp": 1.0, "shake": 1.0} for d in ("flat", "designed")}
+    (tmp_path / "best_design.json").write_text(json.dumps({"score": 0.9}))
+    report = {"gain": {"wgripper": g, "mujoco": g}, "agreement": agreement}
+    (tmp_path / "crosscheck.json").write_text(json.dumps(report))
+    calls = []
+
+    def replay(run, trials, **kw):
+        calls.append(kw.get("bullet"))
+        return {"gain": {"wgripper": g, "mujoco": g, "bullet": g}, "agreement": agreement}
+
+    monkeypatch.setattr(cc, "crosscheck_run", replay)
+    summary = {"neutral": {"score": 0.7}, "es": {"score": 0.8}, "gain": g, "wall_s": 1.0, "simulated_trials": 10,
+               "trials_per_object": 2}
+    assert "bullet_gain" not in run_row(tmp_path, summary, "es", mujoco=True) and calls == []
+    assert run_row(tmp_path, summary, "es", mujoco=True, bullet=True)["bullet_gain"] == g and calls == [True]
+    # written back, so the next call reads it
+    assert run_row(tmp_path, summary, "es", mujoco=True, bullet=True)["bullet_gain"] == g and calls == [True]
+
+
 def _crosscheck(designed: dict, seed: int = 5) -> dict:
     """A cross-check report of two objects x 2 trials whose designed labels are ``designed[engine]``
     ([objects, trials] of (grasp, shake))."""

@@ -36,10 +36,13 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=None, reference: bool = False) -> dict:
+def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=None, reference: bool = False,
+            bullet: bool = False) -> dict:
     """One run's figures: held-out success and gain, the training score of its best design, and (with
     ``mujoco``) its MuJoCo cross-check on held-out trials (``RUN/crosscheck.json``, made when missing;
-    ``progress_fn(stage, done, total)`` follows its stages, ``validate.crosscheck``). With ``reference``
+    ``progress_fn(stage, done, total)`` follows its stages, ``validate.crosscheck``). With ``bullet`` too,
+    the cross-check also replays them in Bullet, the second reference (made again if the file has no Bullet
+    replay), and the row gains Bullet's gain. With ``reference``
     too, the design ``wgripper reference`` keeps (chosen in MuJoCo on training objects) judged on the same
     held-out trials in both engines (``RUN/reference_heldout.json``, made when missing).
 
@@ -53,13 +56,12 @@ def run_row(run: Path, summary: dict, method: str, mujoco: bool, progress_fn=Non
            "simulated_trials": summary["simulated_trials"], "trials_per_object": summary["trials_per_object"]}
     if mujoco:
         path = run / "crosscheck.json"
-        if path.is_file():
-            cc = json.loads(path.read_text())
-        else:
+        cc = json.loads(path.read_text()) if path.is_file() else None
+        if cc is None or (bullet and "bullet" not in cc["gain"]):
             from ..util import write_json
             from ..validate.crosscheck import crosscheck_run
 
-            cc = crosscheck_run(run, summary["trials_per_object"], progress_fn=progress_fn)
+            cc = crosscheck_run(run, summary["trials_per_object"], progress_fn=progress_fn, bullet=bullet)
             write_json(path, cc)
         # The replay draws its own held-out trials (seed + trials per object): both engines' gains on them.
         row.update(engine_gains(cc["gain"]))
@@ -83,9 +85,11 @@ def reference_row(run: Path, trials_per_object: int, progress_fn=None) -> dict:
 
 
 def engine_gains(gain: dict) -> dict:
-    """A cross-check report's paired gains (its "gain"): wgripper's on the replayed trials and MuJoCo's."""
+    """A cross-check report's paired gains (its "gain"): wgripper's on the replayed trials, MuJoCo's, and
+    Bullet's where the report has a Bullet replay."""
     return {f"{key}_gain": {"score": gain[engine]["score"], "score_ci": gain[engine]["score_ci"]}
-            for key, engine in (("replay", "wgripper"), ("mujoco", "mujoco"))}
+            for key, engine in (("replay", "wgripper"), ("mujoco", "mujoco"), ("bullet", "bullet"))
+            if engine in gain}
 
 
 def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
@@ -106,7 +110,11 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
         return {"replay_gain": spread([r["replay_gain"]["score"] for r in rows]),
                 "mujoco_gain": spread([r["mujoco_gain"]["score"] for r in rows]),
                 "mujoco_gain_ci": [r["mujoco_gain"]["score_ci"] for r in rows],
-                "mujoco_gain_ci_excludes_zero": sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rows)}
+                "mujoco_gain_ci_excludes_zero": sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rows),
+                **({"bullet_gain": spread([r["bullet_gain"]["score"] for r in rows]),
+                    "bullet_gain_ci": [r["bullet_gain"]["score_ci"] for r in rows],
+                    "bullet_gain_ci_excludes_zero": sum(r["bullet_gain"]["score_ci"][0] > 0 for r in rows)}
+                   if all("bullet_gain" in r for r in rows) else {})}
 
     out = {}
     for name, by_method in table.items():
@@ -178,6 +186,14 @@ def markdown_table(table: dict, budget: str, seeds: list[int]) -> str:
             lines.append(f"| {name} | | selected ({'/'.join(m.upper() for m in sel['methods'])}) | "
                          f"| {_fmt(sel['gain'])} | | | {mj} | | | |")
     lines.append("")
+    second = [(name, method, row[method]) for name, row in table.items() for method in METHODS
+              if method in row and "bullet_gain" in row[method]]
+    if second:
+        lines += ["The same replayed trials in Bullet, the second reference (--bullet):", "",
+                  "| dataset | method | replayed: Bullet | CI > 0 |", "|---|---|---|---|"]
+        lines += [f"| {name} | {method.upper()} | {_fmt(r['bullet_gain'])} "
+                  f"| {r['bullet_gain_ci_excludes_zero']}/{len(r['seeds'])} |" for name, method, r in second]
+        lines.append("")
     return "\n".join(lines)
 
 

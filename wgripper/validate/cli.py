@@ -38,7 +38,7 @@ def check_mujoco() -> None:
     try:
         import mujoco  # noqa: F401
     except ImportError:
-        raise ValueError("MuJoCo is not installed: pip install 'wgripper[validate]' (mujoco, coacd)") from None
+        raise ValueError("MuJoCo is not installed: pip install 'wgripper[validate]' (mujoco, coacd, pybullet)") from None
 
 
 def _plot(path: Path, report: dict) -> None:
