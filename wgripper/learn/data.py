@@ -410,11 +410,10 @@ def read_meta(path: str | Path) -> dict:
 def dataset_contact_revision(path: str | Path) -> str | None:
     """The contact revision a dataset was simulated under (``config.CONTACT_REVISION`` when it was made), None
     if its meta.json records none (datasets made before session 17) or is missing."""
-    path = Path(path)
-    file = path / META_FILE if path.is_dir() else path.parent / META_FILE
-    if not file.is_file():
+    try:
+        value = read_meta(path).get("contact_revision")
+    except FileNotFoundError:
         return None
-    value = json.loads(file.read_text()).get("contact_revision")
     return None if value is None else str(value)
 
 

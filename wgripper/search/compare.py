@@ -107,14 +107,13 @@ def aggregate(runs: dict, seeds: list[int], methods: list[str]) -> dict:
 
     def replayed(rows):
         """Both engines' gains on the replayed trials (``engine_gains``), over seeds."""
-        return {"replay_gain": spread([r["replay_gain"]["score"] for r in rows]),
-                "mujoco_gain": spread([r["mujoco_gain"]["score"] for r in rows]),
-                "mujoco_gain_ci": [r["mujoco_gain"]["score_ci"] for r in rows],
-                "mujoco_gain_ci_excludes_zero": sum(r["mujoco_gain"]["score_ci"][0] > 0 for r in rows),
-                **({"bullet_gain": spread([r["bullet_gain"]["score"] for r in rows]),
-                    "bullet_gain_ci": [r["bullet_gain"]["score_ci"] for r in rows],
-                    "bullet_gain_ci_excludes_zero": sum(r["bullet_gain"]["score_ci"][0] > 0 for r in rows)}
-                   if all("bullet_gain" in r for r in rows) else {})}
+        res = {"replay_gain": spread([r["replay_gain"]["score"] for r in rows])}
+        for key in ("mujoco_gain", "bullet_gain"):  # Bullet's only where every row replayed it
+            if key == "mujoco_gain" or all(key in r for r in rows):
+                res[key] = spread([r[key]["score"] for r in rows])
+                res[f"{key}_ci"] = [r[key]["score_ci"] for r in rows]
+                res[f"{key}_ci_excludes_zero"] = sum(r[key]["score_ci"][0] > 0 for r in rows)
+        return res
 
     out = {}
     for name, by_method in table.items():

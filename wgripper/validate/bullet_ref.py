@@ -152,7 +152,7 @@ class _World:
                              restitution=0.0, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
                              physicsClientId=client)
             info = p.getDynamicsInfo(body, link, physicsClientId=client)
-            if collider and abs(info[1] - lateral) > 1e-9 or abs(info[7] - spinning) > 1e-9:
+            if collider and (abs(info[1] - lateral) > 1e-9 or abs(info[7] - spinning) > 1e-9):
                 raise RuntimeError(f"pybullet did not take the friction of body {body} link {link}")
 
         floor = p.createMultiBody(0.0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client),
@@ -170,9 +170,10 @@ class _World:
                 s = p.createCollisionShape(p.GEOM_MESH, fileName=str(file), physicsClientId=client)
             finger_shapes.append(s)
         palm = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(np.array(PALM_SIZE) / 2), physicsClientId=client)
-        shapes = {}
+        shapes, principal = {}, {}
         for o in sorted({o for o, _ in pairs}):
-            _, R = _principal(objects[o].inertia_per_mass)
+            principal[o] = _principal(objects[o].inertia_per_mass)
+            R = principal[o][1]
             file = folder / f"object{o}.obj"
             file.write_text(_obj_text([_eroded(v @ R, margin) for v in geometries[o].parts]))
             shapes[o] = p.createCollisionShape(p.GEOM_MESH, fileName=str(file), physicsClientId=client)
@@ -207,7 +208,7 @@ class _World:
             gear = p.createConstraint(hand, _F0, hand, _F1, p.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0],
                                       physicsClientId=client)
             p.changeConstraint(gear, gearRatio=-1.0, maxForce=1.0e4, erp=0.2, physicsClientId=client)
-            moments, R = _principal(objects[o].inertia_per_mass)
+            moments, R = principal[o]
             m = float(scenario.mass[o, k])
             q_rot = _matrix_quat(R)
             q = _quat_mul(np.asarray(scenario.quat[o, k], dtype=np.float64), q_rot)
@@ -366,12 +367,8 @@ def run_bullet_trials(
                 palm = q[:, :3]
                 pinch = palm - (0.0, 0.0, FINGER_DROP)
                 for i, (o, k) in enumerate(pairs):
-                    g = bool(com_g[i, 2] > rest[i] + trial.grasp_margin)
-                    lifted = com[i, 2] > rest[i] + trial.grasp_margin
-                    moved = (com[i] - pinch[i]) - (com_g[i] - pinch_g[i])
-                    turned_ok = not bound_turn or turn_dot[i] >= trial.shake_turn_cos
-                    grasp[o, k] = g
-                    shake[o, k] = g and lifted and bool(np.linalg.norm(moved) < trial.shake_radius) and turned_ok
+                    grasp[o, k], shake[o, k] = mj.trial_outcome(trial, rest[i], com_g[i], pinch_g[i], com[i], pinch[i],
+                                                                turn_dot[i])
                     rest_z[o, k], final_slide[o, k], hold_pen[o, k] = rest[i], q[i, 3], pen[i]
                     final_pos[o, k], final_palm[o, k] = com[i], palm[i]
                 if progress_fn is not None:

@@ -812,14 +812,8 @@ def run_mujoco_trials(
             com = d.qpos[env.qpos_object:env.qpos_object + 3] - (ex[env_i], 0.0, 0.0)
             palm = d.qpos[qh[env_i]:qh[env_i] + 3].copy()
             pinch = palm - (0.0, 0.0, FINGER_DROP)
-            g = bool(com_g[2] > rest[env_i] + trial.grasp_margin)
-            lifted = com[2] > rest[env_i] + trial.grasp_margin
-            grasp[o, k] = g
-            # PROTOCOL v3: moved less than shake_radius in the hand since the grasp test (t = 2.0), and
-            # never turned by more than shake_turn_limit since (the hand does not rotate; 180: no bound).
-            moved = (com - pinch) - (com_g - (ex[env_i], 0.0, 0.0) - pinch_g)
-            turned_ok = not bound_turn or turn_dot[env_i] >= trial.shake_turn_cos
-            shake[o, k] = g and lifted and bool(np.linalg.norm(moved) < trial.shake_radius) and turned_ok
+            grasp[o, k], shake[o, k] = trial_outcome(trial, rest[env_i], com_g - (ex[env_i], 0.0, 0.0), pinch_g,
+                                                     com, pinch, turn_dot[env_i])
             out["rest_z"][o, k] = rest[env_i]
             out["final_slide"][o, k] = d.qpos[env.qpos_finger[0]]
             out["hold_penetration"][o, k] = max(0.0, pen[env_i])
@@ -840,6 +834,24 @@ def run_mujoco_trials(
         final_slide=out["final_slide"], hold_penetration=out["hold_penetration"], unstable=unstable,
         fingers=fingers, geometries=list(geometries), setup_time=setup, wall_time=wall, info=info,
     )
+
+
+def trial_outcome(trial: TrialConfig, rest_z: float, com_grasp: np.ndarray, pinch_grasp: np.ndarray,
+                  com: np.ndarray, pinch: np.ndarray, turn_dot: float) -> tuple[bool, bool]:
+    """(grasp, shake) of one replayed trial, as wgripper labels it (a reference engine's own state in, the
+    same test out; Bullet's replay uses it too).
+
+    rest_z: the centre of mass's height at t = 0.2 s; com_grasp, pinch_grasp: centre of mass and pinch
+    centre at the grasp test (t = 2.0 s) and com, pinch at the end, in one frame [m]; turn_dot: the least
+    |q(2.0) . q(t)| since the grasp test (only read under a turn bound). Grasp: lifted by grasp_margin at
+    t = 2.0. Shake (PROTOCOL v3): grasp, still lifted, moved less than shake_radius in the hand since the
+    grasp test, and never turned by more than shake_turn_limit since (the hand does not rotate; 180: no bound).
+    """
+    g = bool(com_grasp[2] > rest_z + trial.grasp_margin)
+    lifted = com[2] > rest_z + trial.grasp_margin
+    moved = (com - pinch) - (com_grasp - pinch_grasp)
+    turned_ok = trial.shake_turn_cos <= 0.0 or turn_dot >= trial.shake_turn_cos
+    return g, bool(g and lifted and np.linalg.norm(moved) < trial.shake_radius and turned_ok)
 
 
 def _object_finger_contacts(d, geom_kind: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
