@@ -4,12 +4,14 @@
         --out runs/bullet
 
 PROTOCOL v2 names pybullet as the second opinion. For each report and fingers ('flat', 'designed') this
-replays the report's trials (its objects, or the first ``--max-objects``, each with its own trials) in
-wgripper with the current code and in Bullet (``wgripper.validate.bullet_ref``), reads MuJoCo's labels from
-the report, and writes one JSON per (report, fingers) to ``--out``: each engine's grasp and shake rate,
-per-trial agreement of every pair of engines, and with both fingers each engine's paired designed-minus-flat
-gain with a 95% interval over objects. Rows already in ``--out`` are skipped (``--force`` redoes them), so
-an interrupted sweep resumes. A last line of JSON summarises the rows: pooled agreement per engine pair.
+replays the report's trials (its objects, or ``--max-objects`` of them after the first ``--skip-objects``,
+each with its own trials) in wgripper with the current code and in Bullet (``wgripper.validate.bullet_ref``),
+reads MuJoCo's labels from the report, and writes one JSON per (report, fingers) to ``--out``: each engine's
+grasp and shake rate, per-trial agreement of every pair of engines, and with both fingers each engine's
+paired designed-minus-flat gain with a 95% interval over objects. Rows already in ``--out`` are skipped
+(``--force`` redoes them), so an interrupted sweep resumes. A last line of JSON summarises the rows: pooled
+agreement per engine pair. ``--summary`` pools a folder's rows, with wgripper's agreement on the trials
+where the two references agree (their consensus, ``crosscheck.consensus_agreement``).
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ def _row_name(path: Path, fingers: str) -> str:
     return f"{path.parent.name}_{path.stem}_{fingers}.json"
 
 
-def replay_row(rep: dict, fingers: str, max_objects: int | None, bullet_kw: dict, nudge: float = 0.0) -> dict:
+def replay_row(rep: dict, fingers: str, max_objects: int | None, bullet_kw: dict, nudge: float = 0.0,
+               skip_objects: int = 0) -> dict:
     from wgripper.sim.scenario import make_scenario
     from wgripper.sim.trials import run_trials
     from wgripper.validate.bullet_ref import run_bullet_trials
@@ -41,9 +44,12 @@ def replay_row(rep: dict, fingers: str, max_objects: int | None, bullet_kw: dict
 
     objs, preset, trials, scenario, u, space = report_inputs(rep, fingers)
     mg, ms = report_labels(rep, fingers, "mujoco")
-    if max_objects is not None and max_objects < len(objs):
-        objs = objs[:max_objects]
-        mg, ms = mg[:max_objects], ms[:max_objects]
+    if skip_objects or (max_objects is not None and max_objects < len(objs)):
+        end = len(objs) if max_objects is None else skip_objects + max_objects
+        if skip_objects >= len(objs):
+            raise ValueError(f"--skip-objects {skip_objects} leaves none of the report's {len(objs)} objects")
+        objs = objs[skip_objects:end]
+        mg, ms = mg[skip_objects:end], ms[skip_objects:end]
         # Each object's trials are drawn from its own name (scenario.trial_rng): a subset keeps its trials.
         scenario = make_scenario(objs, trials, preset.trial, float(rep["difficulty"]), int(rep["seed"]))
     t0 = time.perf_counter()
@@ -94,6 +100,15 @@ def _pool(rows: list[dict], key) -> dict:
             for pair in key(rows[0])}
 
 
+def _consensus(rows: list[dict]) -> dict:
+    """wgripper's agreement with the two references where they agree with each other, pooled over rows
+    (``crosscheck.consensus_agreement``)."""
+    from wgripper.validate.crosscheck import consensus_agreement
+
+    return consensus_agreement(*({k: [r["labels"][e][k] for r in rows] for k in ("grasp", "shake")}
+                                 for e in ("wgripper", "mujoco", "bullet")))
+
+
 def summarise(folder: Path, against: Path | None = None) -> dict:
     """Pooled agreement of a folder's rows: all, by fingers, by difficulty, by (dataset, D, fingers); with
     ``against``, the per-trial agreement of this folder's Bullet labels with the same rows' Bullet labels
@@ -103,13 +118,15 @@ def summarise(folder: Path, against: Path | None = None) -> dict:
     if not rows:
         raise ValueError(f"{folder} holds no rows")
     out = {"rows": len(rows), "trials": int(sum(len(r["objects"]) * r["trials_per_object"] for r in rows.values())),
-           "pooled": _pool(list(rows.values()), lambda r: r["agreement"])}
+           "pooled": _pool(list(rows.values()), lambda r: r["agreement"]),
+           "consensus": _consensus(list(rows.values()))}
     for name, sel in (("fingers", lambda r: r["fingers"]), ("difficulty", lambda r: str(r["difficulty"])),
                       ("set", lambda r: f"{r['objects'][0].split('/')[0]} D={r['difficulty']:g} {r['fingers']}")):
         groups = {}
         for r in rows.values():
             groups.setdefault(sel(r), []).append(r)
-        out[f"by_{name}"] = {g: _pool(rs, lambda r: r["agreement"]) for g, rs in sorted(groups.items())}
+        out[f"by_{name}"] = {g: {**_pool(rs, lambda r: r["agreement"]), "consensus": _consensus(rs)}
+                             for g, rs in sorted(groups.items())}
     if against is not None:
         same, total = {"grasp": 0, "shake": 0}, 0
         for name, r in rows.items():
@@ -136,6 +153,8 @@ def main(argv=None) -> int:
     p.add_argument("reports", nargs="*", help="crosscheck_mujoco.py JSON reports (MuJoCo labels at the reference step)")
     p.add_argument("--fingers", default="flat,designed", help="comma list of 'flat', 'designed'")
     p.add_argument("--max-objects", type=int, default=None, help="replay only each report's first N objects")
+    p.add_argument("--skip-objects", type=int, default=0,
+                   help="leave out each report's first N objects (with --max-objects: replay objects N+1..N+M)")
     p.add_argument("--dt", type=float, default=DT, help=f"Bullet's step [s] (default {DT:g})")
     p.add_argument("--iterations", type=int, default=SOLVER_ITERATIONS, help="Bullet solver iterations per step")
     p.add_argument("--margin", type=float, default=MARGIN, help="convex shapes' collision margin [m]")
@@ -161,6 +180,8 @@ def main(argv=None) -> int:
         p.error(f"--nudge must be >= 0 m, got {args.nudge}")
     if args.max_objects is not None and args.max_objects < 1:
         p.error(f"--max-objects must be >= 1, got {args.max_objects}")
+    if args.skip_objects < 0:
+        p.error(f"--skip-objects must be >= 0, got {args.skip_objects}")
     paths = [Path(r) for r in args.reports]
     for path in paths:
         if not path.is_file():
@@ -180,7 +201,7 @@ def main(argv=None) -> int:
             else:
                 try:
                     rows[f] = {"report": str(path), "settings": kw,
-                               **replay_row(rep, f, args.max_objects, kw, args.nudge)}
+                               **replay_row(rep, f, args.max_objects, kw, args.nudge, args.skip_objects)}
                 except ValueError as e:
                     p.error(f"{path}: {e}")
                 atomic_write_text(file, json.dumps(rows[f], indent=1))

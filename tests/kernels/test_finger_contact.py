@@ -160,6 +160,50 @@ def test_patch_lever_adds_the_rms_radius_of_the_patch():
     assert out.numpy()[0] == pytest.approx(0.005 + a * np.sqrt(2.0 / 3.0), rel=2e-2)
 
 
+def test_friction_and_torsion_share_one_elliptic_limit():
+    """Contact v3.3's limit, (|f_t| / mu f_n)^2 + (tau / mu lever f_n)^2 <= 1 (MuJoCo's elliptic cone): a
+    sample that slides at many times its friction keeps only a small share of its torsion, one that only
+    twists keeps its whole torsion limit, and one inside the limit keeps its springs' forces."""
+    import warp as wp
+
+    from wgripper.kernels import finger_contact as fc
+
+    @wp.kernel
+    def force(v: wp.array[wp.vec3], stick: wp.array[wp.vec3], twist: wp.array[float], lever: float,
+              f_out: wp.array[wp.vec3], tau_out: wp.array[float]):
+        i = wp.tid()
+        f, tau, s_f, tw_f, imp = fc.pair_force(
+            0.001, wp.vec3(1.0, 0.0, 0.0), v[i], wp.vec3(0.0), stick[i], twist[i], 1.0, 0.5, 4.0e4, 0.0, 8.0e3,
+            0.0, lever, 0.0025, 25.0, 0.002, 40.0)
+        f_out[i] = f
+        tau_out[i] = tau[0]
+
+    mu, f_n, lever, kt = 0.5, 40.0, 0.045, 8.0e3
+    limit, tau_limit = mu * f_n, mu * lever * f_n
+    at_limit = tau_limit / (kt * lever ** 2)  # the twist whose spring carries the torsion limit
+    cases = [  # (stick along z [m], twist [rad])
+        (-0.1, at_limit),                        # a friction load 40 x its limit, twisted to its limit
+        (0.0, 3.0 * at_limit),                   # twisted past its limit, no friction load
+        (-0.5 * limit / kt, 0.5 * at_limit),     # inside the limit
+    ]
+    dev = "cpu"
+    n = len(cases)
+    f_out, tau_out = wp.zeros(n, dtype=wp.vec3, device=dev), wp.zeros(n, dtype=float, device=dev)
+    wp.launch(force, dim=n, inputs=[wp.zeros(n, dtype=wp.vec3, device=dev),
+                                   wp.array([[0.0, 0.0, c[0]] for c in cases], dtype=wp.vec3, device=dev),
+                                   wp.array([c[1] for c in cases], dtype=float, device=dev), lever, f_out, tau_out],
+              device=dev)
+    f, tau = f_out.numpy(), tau_out.numpy()
+    assert f[:, 0] == pytest.approx(f_n, rel=1e-4)  # 1 mm deep at 4e4 N/m, at rest
+    q = np.hypot(0.1 * kt / limit, 1.0)  # both scaled back along the ray onto the ellipse
+    assert np.linalg.norm(f[0, 1:]) == pytest.approx(limit * 40.0 / q, rel=1e-3)
+    assert abs(tau[0]) == pytest.approx(tau_limit / q, rel=1e-3)
+    assert (np.linalg.norm(f[0, 1:]) / limit) ** 2 + (tau[0] / tau_limit) ** 2 == pytest.approx(1.0, rel=1e-3)
+    assert abs(tau[1]) == pytest.approx(tau_limit, rel=1e-4) and np.linalg.norm(f[1, 1:]) < 1e-6
+    assert abs(f[2, 2]) == pytest.approx(0.5 * limit, rel=1e-3)
+    assert abs(tau[2]) == pytest.approx(0.5 * tau_limit, rel=1e-3)
+
+
 def test_fingers_stop_where_their_inner_faces_meet():
     control = np.zeros((2, 2, 5, 5))
     control[1, :, 2, 2] = H_MAX  # both fingers bulge at the centre

@@ -118,3 +118,24 @@ def test_crosscheck_with_the_second_reference(bench):
         assert rep["agreement_bullet"][k]["mujoco"]["grasp"] == 1.0
     assert rep["gain"]["bullet"]["score"] == 0.0
     assert rep["bullet"]["engine"] == "bullet"
+    assert rep["consensus"]["flat"]["grasp"] == {"trials": 2, "consensus": 1.0, "agreement": 1.0}
+
+
+def test_consensus_agreement_judges_only_where_the_references_agree():
+    from wgripper.validate.crosscheck import consensus_agreement
+
+    mj = {"grasp": np.array([1, 1, 0, 0], bool), "shake": np.array([1, 0, 1, 0], bool)}
+    bt = {"grasp": np.array([1, 0, 0, 1], bool), "shake": np.array([1, 0, 1, 0], bool)}
+    ours = {"grasp": np.array([0, 1, 0, 0], bool), "shake": np.array([1, 1, 1, 1], bool)}
+    out = consensus_agreement(ours, mj, bt)
+    # grasp: the references agree on trials 0 and 2; ours misses trial 0 and matches trial 2
+    assert out["grasp"] == {"trials": 4, "consensus": 0.5, "agreement": 0.5}
+    assert out["shake"] == {"trials": 4, "consensus": 1.0, "agreement": 0.5}
+    # rows are pooled: the same labels split in two rows give the same figures
+    split = [{k: [v[:2], v[2:]] for k, v in d.items()} for d in (ours, mj, bt)]
+    assert consensus_agreement(*split) == out
+    # references that never agree leave nothing to judge
+    none = consensus_agreement(ours, mj, {k: ~v for k, v in mj.items()})
+    assert none["grasp"]["agreement"] is None and none["grasp"]["consensus"] == 0.0
+    with pytest.raises(ValueError, match="same trials"):
+        consensus_agreement({"grasp": ours["grasp"][:3], "shake": ours["shake"]}, mj, bt)

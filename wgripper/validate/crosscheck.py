@@ -45,6 +45,30 @@ def _agreement(g_a: np.ndarray, s_a: np.ndarray, g_b: np.ndarray, s_b: np.ndarra
     }
 
 
+def consensus_agreement(ours: dict, ref_a: dict, ref_b: dict) -> dict:
+    """Our labels against the two references where they agree with each other.
+
+    Each argument maps 'grasp' and 'shake' to bool label arrays of the same trials (any shape, or lists of
+    such arrays, one per row: they are pooled). Per label: 'trials', how many were compared; 'consensus',
+    the share of them on which the two references give the same label; 'agreement', the fraction of those
+    on which ours gives it too (None where the references agree on none). Where the references part,
+    neither is the truth and a label of ours cannot be judged; where they agree, a label of ours against
+    both is our simulator's error (docs/protocol.md, "Validation")."""
+    out = {}
+    for k in ("grasp", "shake"):
+        def flat(x):
+            parts = x[k] if isinstance(x[k], (list, tuple)) else [x[k]]
+            return np.concatenate([np.asarray(a, dtype=bool).ravel() for a in parts]) if parts else np.zeros(0, bool)
+        o, a, b = flat(ours), flat(ref_a), flat(ref_b)
+        if not o.shape == a.shape == b.shape:
+            raise ValueError(f"consensus_agreement: {k} labels of {o.size}, {a.size} and {b.size} trials; expected "
+                             "the same trials in all three")
+        both = a == b
+        out[k] = {"trials": int(o.size), "consensus": float(both.mean()) if o.size else None,
+                  "agreement": float((o == a)[both].mean()) if both.any() else None}
+    return out
+
+
 def trial_labels(grasp: np.ndarray, shake: np.ndarray) -> dict:
     """Per-trial labels of one design, [objects, trials]: grasp, shake and their score (grasp + shake) / 2."""
     return {"grasp": grasp, "shake": shake, "score": (grasp.astype(float) + shake.astype(float)) / 2.0}
@@ -121,7 +145,9 @@ def crosscheck(
             'mujoco:flat' etc. (trials).
         mujoco_dt: MuJoCo's time step [s] (``mujoco_ref.DT`` by default).
         bullet: also replay the trials in Bullet, the second reference (``bullet_ref``; pybullet): its labels
-            go in every row, and 'agreement_bullet', 'success' and 'gain' gain a 'bullet' entry.
+            go in every row, and 'agreement_bullet', 'success' and 'gain' gain a 'bullet' entry; 'consensus'
+            gives, per fingers, wgripper's agreement on the trials where MuJoCo and Bullet agree
+            (``consensus_agreement``).
 
     Returns:
         A JSON-ready dict: 'trials' (per-trial labels of every engine and design), 'agreement',
@@ -237,6 +263,7 @@ def crosscheck(
                 "mujoco": _agreement(mj[k]["grasp"], mj[k]["shake"], bt[k]["grasp"], bt[k]["shake"],
                                      ("mujoco", "bullet"))}
             for k in DESIGNS}
+        report["consensus"] = {k: consensus_agreement(wg[k], mj[k], bt[k]) for k in DESIGNS}
         report["success"]["bullet"] = {k: table(bt[k]) for k in DESIGNS}
         report["gain"]["bullet"] = paired_gains(bt["designed"], bt["flat"], resamples=resamples, seed=seed)
         report["bullet"] = {**bt_runs["flat"].info,
