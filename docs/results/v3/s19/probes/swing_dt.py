@@ -1,7 +1,7 @@
 """Ad-hoc (session 19): one flat-finger trial of a report in wgripper at several steps: the object's turn about the
 closing axis (x) and its centre relative to the palm through the start of the shake.
 
-    python docs/results/v3/s19/probes/swing_dt.py REPORT OBJECT TRIAL [field=value ...]
+    [WINDOW=lift] python docs/results/v3/s19/probes/swing_dt.py REPORT OBJECT TRIAL [field=value ...]
 """
 import json
 import sys
@@ -16,6 +16,8 @@ from wgripper.sim.trials import run_trials  # noqa: E402
 from wgripper.util import quiet_warp  # noqa: E402
 
 quiet_warp()
+# WINDOW=lift prints the close and lift (0.7-2.0 s) instead of the shake's start
+TIMES = np.arange(0.7, 2.01, 0.1) if __import__("os").environ.get("WINDOW") == "lift" else np.arange(1.9, 2.61, 0.05)
 rep, name, trial = json.load(open(sys.argv[1])), sys.argv[2], int(sys.argv[3])
 extra = {k: float(v) for k, v in (a.split("=") for a in sys.argv[4:])}
 for dt in (0.002, 0.001, 0.0005):
@@ -29,7 +31,7 @@ for dt in (0.002, 0.001, 0.0005):
     t, q, hand = tr["time"], tr["body_q"][:, 0, 0, trial], tr["hand"][:, 0, 0, trial]
     q0 = q[np.argmin(abs(t - 2.0)), 3:]
     out = []
-    for ti in np.arange(1.9, 2.61, 0.05):
+    for ti in TIMES:
         i = np.argmin(abs(t - ti))
         qi = q[i, 3:]
         # rotation from q0 to qi as a rotation vector (x, y, z, w quaternions)
