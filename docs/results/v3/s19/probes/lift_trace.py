@@ -1,7 +1,8 @@
 """Ad-hoc (session 19): one flat-finger trial of a report stepped by hand in wgripper through a window, at several
 steps: the object's height relative to the palm, its vertical velocity relative to the hand, each pair's
 explicit normal force (left, right finger samples in the object; the object's samples on left, right, floor,
-palm) and the friction cone (resolved normal force) the next step clamps with.
+palm), the friction cone (resolved normal force) the next step clamps with, and the direction of each
+finger pair's mean contact normal (weighted by the samples' implicit normal weights).
 
     python docs/results/v3/s19/probes/lift_trace.py REPORT OBJECT TRIAL T0 T1 [DT ...]
 """
@@ -43,6 +44,9 @@ for dt in [float(x) for x in sys.argv[6:]] or [0.002, 0.001]:
         slide = sim.buffers[a].slide.numpy()[trial]
         normal = sim.sums.normal.numpy()[trial][:, 0]
         cone = sim.buffers[a].cone.numpy()[trial]
+        rows = sim.sums.normal_row.numpy()[trial]  # sum of imp_n (n, r x n) per pair: its linear part's direction
+        nz = [rows[k][:3] / (np.linalg.norm(rows[k][:3]) + 1e-12) for k in (4, 5)]
         print(f"  t {t:.3f} z-palm {1e3 * (q[2] - hand[2]):7.1f} mm  vz-hand {qd[2] - hv[2]:+.3f} m/s  slide "
               f"{1e3 * slide:5.1f} mm  normal L,R,floor,palm,fL,fR " + " ".join(f"{x:5.1f}" for x in normal)
-              + "  cone " + " ".join(f"{x:5.1f}" for x in cone))
+              + "  cone " + " ".join(f"{x:5.1f}" for x in cone)
+              + "  pad normals " + " ".join(f"({n[0]:+.2f},{n[1]:+.2f},{n[2]:+.2f})" for n in nz))
