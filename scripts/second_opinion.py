@@ -106,7 +106,7 @@ def _consensus(rows: list[dict]) -> dict:
     from wgripper.validate.crosscheck import consensus_agreement
 
     return consensus_agreement(*({k: [r["labels"][e][k] for r in rows] for k in ("grasp", "shake")}
-                                 for e in ("wgripper", "mujoco", "bullet")))
+                                 for e in ENGINES))  # ours, then the two references
 
 
 def summarise(folder: Path, against: Path | None = None) -> dict:
@@ -117,13 +117,13 @@ def summarise(folder: Path, against: Path | None = None) -> dict:
     rows = {f.name: json.loads(f.read_text()) for f in sorted(folder.glob("*.json"))}
     if not rows:
         raise ValueError(f"{folder} holds no rows")
-    out = {"rows": len(rows), "trials": int(sum(len(r["objects"]) * r["trials_per_object"] for r in rows.values())),
-           "pooled": _pool(list(rows.values()), lambda r: r["agreement"]),
-           "consensus": _consensus(list(rows.values()))}
+    every = list(rows.values())
+    out = {"rows": len(rows), "trials": int(sum(len(r["objects"]) * r["trials_per_object"] for r in every)),
+           "pooled": _pool(every, lambda r: r["agreement"]), "consensus": _consensus(every)}
     for name, sel in (("fingers", lambda r: r["fingers"]), ("difficulty", lambda r: str(r["difficulty"])),
                       ("set", lambda r: f"{r['objects'][0].split('/')[0]} D={r['difficulty']:g} {r['fingers']}")):
         groups = {}
-        for r in rows.values():
+        for r in every:
             groups.setdefault(sel(r), []).append(r)
         out[f"by_{name}"] = {g: {**_pool(rs, lambda r: r["agreement"]), "consensus": _consensus(rs)}
                              for g, rs in sorted(groups.items())}
