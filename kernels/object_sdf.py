@@ -16,6 +16,21 @@ SDF_BAND = 0.02
 BAND = wp.constant(SDF_BAND)
 
 
+@wp.func
+def mesh_distance(mesh: wp.uint64, p: wp.vec3):
+    """The signed distance [m] of point p to the mesh, clamped to +-``SDF_BAND`` (winding-number sign)."""
+    q = wp.mesh_query_point_sign_winding_number(mesh, p, BAND * 2.0)
+    d = BAND
+    if q.result:
+        closest = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
+        d = wp.min(wp.length(p - closest), BAND)
+        if q.sign < 0.0:
+            d = -d
+    elif q.sign < 0.0:
+        d = -BAND
+    return d
+
+
 @wp.kernel
 def build_sdf(
     # In:
@@ -29,15 +44,35 @@ def build_sdf(
     """sdf_out[(i * ny + j) * nz + k] = signed distance [m] of node (i, j, k); dim (nx, ny, nz)."""
     i, j, k = wp.tid()
     p = origin + spacing * wp.vec3(float(i), float(j), float(k))
-    q = wp.mesh_query_point_sign_winding_number(mesh, p, BAND * 2.0)
-    d = BAND
-    if q.result:
-        closest = wp.mesh_eval_position(mesh, q.face, q.u, q.v)
-        d = wp.min(wp.length(p - closest), BAND)
-        if q.sign < 0.0:
-            d = -d
-    elif q.sign < 0.0:
-        d = -BAND
+    sdf_out[(i * dims[1] + j) * dims[2] + k] = mesh_distance(mesh, p)
+
+
+@wp.kernel
+def refine_sdf(
+    # In:
+    mesh: wp.uint64,
+    origin: wp.vec3,
+    spacing: float,
+    dims: wp.vec3i,
+    coarse: wp.array[float],
+    coarse_spacing: float,
+    coarse_dims: wp.vec3i,
+    band: float,
+    # Out:
+    sdf_out: wp.array[float],
+):
+    """``build_sdf`` on a fine grid, querying the mesh only near the surface.
+
+    ``coarse`` is ``build_sdf``'s grid of the same origin at ``coarse_spacing``. A fine node whose coarse
+    (trilinear) distance is at least ``band`` [m] from the surface keeps that coarse value, sign and all
+    (far from the surface the two grids agree to within a coarse cell, and only the band near the surface
+    sets a contact's depth and normal); every other node is queried as ``build_sdf`` queries it, so within
+    the band the grid is exactly the fine grid."""
+    i, j, k = wp.tid()
+    p = origin + spacing * wp.vec3(float(i), float(j), float(k))
+    d = sdf_value(coarse, 0, origin, coarse_spacing, coarse_dims, p)
+    if wp.abs(d) < band:
+        d = mesh_distance(mesh, p)
     sdf_out[(i * dims[1] + j) * dims[2] + k] = d
 
 

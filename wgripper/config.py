@@ -19,11 +19,12 @@ a force-bounded hand, 'extent' placement, rigid contact validated against MuJoCo
 that the object moved less than shake_radius in the hand during the shake (v2 measured it from the
 pinch centre, which a tall object gripped at its top failed before the shake began)."""
 
-CONTACT_REVISION = "3.3"
+CONTACT_REVISION = "3.5"
 """Revision of the contact model inside the protocol version (README, "How the simulation is built"): 3.1
 solid fingers with contacts that keep their entry face (session 7); 3.2 friction bounded by the implicitly
 resolved normal force, a floor that only pushes (session 15); 3.3 friction and torsion sharing one elliptic
-limit (session 16). Artefacts record it beside ``PROTOCOL_VERSION`` (``wgripper.provenance``) so that labels
+limit (session 16); 3.5 object distance grids twice as fine, 0.75-1.5 mm (session 20; "3.4" named session 19's
+candidate, which was not adopted). Artefacts record it beside ``PROTOCOL_VERSION`` (``wgripper.provenance``) so that labels
 of two revisions are not mixed unknowingly; unlike the version it is not checked on reading."""
 
 

@@ -6,7 +6,7 @@ GEN model (``model.json``, ``train_state.pt``) records
     protocol_version   wgripper.config.PROTOCOL_VERSION when it was made (docs/protocol.md)
     design_space       DesignSpace.describe(), e.g. {"kind": "bernstein-heightfield", "grid": [5, 5],
                        "mirrored": false, "h_range_m": [-0.01, 0.025]}
-    contact_revision   wgripper.config.CONTACT_REVISION, e.g. "3.3" (recorded, not checked: the
+    contact_revision   wgripper.config.CONTACT_REVISION, e.g. "3.5" (recorded, not checked: the
                        revisions within a version are numerics, and a run says which it was made with)
 
 An artefact without ``protocol_version`` was made before versions were recorded, under PROTOCOL v1.

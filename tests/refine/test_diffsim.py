@@ -24,20 +24,23 @@ def short_sim(bench):
 
 
 @pytest.mark.parametrize("over", [
-    # A window where the grasps slip smoothly (surrogate 0.040): 1e5 N/m, a 9.5 N grip; cosine 0.9997 and
-    # relative error 0.023 at h = 3e-4. Friction there is clamped at mu times the pair's resolved normal
-    # force of the step before (``StepBuffers.cone``), and shares one elliptic limit with the torsion
-    # (contact v3.3), so the check covers both. The check is only as good as the window is smooth: at
-    # 8.5, 9 and 11-13 N the grasps either barely slip in the window (surrogate 3e-9 to 1e-8, the
-    # objective's minimum, where the differences are noise) or slip with stick-slip events inside the
-    # difference step (8 N: cosine -0.98). Contact v3.2 slipped smoothly at 10.5 N, v3.1 at 13 N.
-    {"contact_stiffness": 1.0e5, "grip_force": 9.5},
+    # A window where the grasps slip smoothly (surrogate 9e-4): 1e5 N/m, an 8.8 N grip; cosine 1.0000 and
+    # relative error 0.005 at h = 3e-4. Friction there is clamped at mu times the pair's resolved normal
+    # force of the step before (``StepBuffers.cone``), and shares one elliptic limit with the torsion, so
+    # the check covers both. The check is only as good as the window is smooth, and the window moves with
+    # each contact revision (docs/results/v3/s20/grad_window.jsonl): under contact v3.5 (finer object
+    # distance grids) at 8.5, 8.9, 9.25 and 9.5-13 N the grasps barely slip in the window (surrogate below
+    # 1e-7, the objective's minimum, where the differences are noise), and at 8.0, 9.0-9.1 and 9.4 N they
+    # slip with stick-slip events inside the difference step (cosine -0.33 to 0.31; 9.0 N at h = 1e-4:
+    # 0.994, error 12%). v3.3 slipped smoothly at
+    # 9.5 N, v3.2 at 10.5 N, v3.1 at 13 N.
+    {"contact_stiffness": 1.0e5, "grip_force": 8.8},
     pytest.param(None, marks=pytest.mark.xfail(
         reason="at the default numerics (2 ms, 4e4 N/m) the held grasps barely slip in the window (15 N: "
                "surrogate 4e-12), so it sits at the objective's minimum and the differences are noise; at a 13 "
                "N grip (slip 9e-5) the taped gradient points against the differences (cosine -0.98, h = 3e-4 "
                "and 1e-4), not yet traced", strict=False)),
-], ids=["stiff-2ms-9.5N", "default"])
+], ids=["stiff-2ms-8.8N", "default"])
 def test_gradient_matches_finite_differences_in_every_coefficient(bench, over):
     """The taped gradient against central differences in all 50 control heights: cosine >= 0.99 and
     relative error <= 5% (the window's start state is held fixed, as the truncated gradient assumes)."""

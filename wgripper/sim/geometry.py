@@ -17,10 +17,14 @@ FINGER_SAMPLE_SPACING = 0.004
 """Spacing of the finger-surface samples on the inner face, tip and sides [m]."""
 BACK_SAMPLE_SPACING = 0.005
 """Spacing of the samples on the finger's back [m] (it only meets objects that reach around it)."""
-SDF_CELLS = 40
-"""Cells of an object's distance grid along its largest extent (spacing clamped to SDF_SPACING)."""
-SDF_SPACING = (0.0015, 0.003)
+SDF_CELLS = 80
+"""Cells of an object's distance grid along its largest extent (spacing clamped to SDF_SPACING). Contact v3.5:
+80 cells, 0.75-1.5 mm (v3.3: 40, 1.5-3 mm, coarse against contacts 0.3-0.5 mm deep on a bottle's shoulder)."""
+SDF_SPACING = (0.00075, 0.0015)
 """Smallest and largest spacing of an object's distance grid [m]."""
+SDF_EXACT_BAND = 2
+"""Coarse cells (twice the grid's spacing) from the surface within which a distance grid is queried from the
+mesh; farther nodes take the coarse grid's value (``kernels.object_sdf.refine_sdf``). 0: query every node."""
 
 
 def morton_order(p: np.ndarray) -> np.ndarray:
@@ -64,19 +68,58 @@ def chunked_samples(obj: PreparedObject, chunk: int) -> tuple[np.ndarray, ...]:
     return p, obj.point_weight[order], obj.point_normal[order], centres, radii, flags.astype(np.int32)
 
 
+SDF_BUILD = 1
+"""Revision of ``_build_sdf``'s output (part of the disk cache's key): raise it when the builder changes."""
 _SDF_CACHE: dict[tuple, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
+SDF_MEMORY_CACHE_BYTES = 1 << 30
+"""The in-memory grids of a process are dropped when they would exceed this (1 GiB); the disk keeps them."""
 
 
 def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
     """The object's signed distance grid: (origin [3] m, spacing m, dims [3] int, values [nx*ny*nz] m).
 
-    Built with Warp mesh queries (``kernels.object_sdf.build_sdf``) and kept in memory per object.
+    Built with Warp mesh queries (``kernels.object_sdf``), kept in memory per object and on disk under the
+    object cache (``sdf/``, keyed by the mesh and the grid settings; ``WGRIPPER_CACHE``), so each object's grid
+    is built once per machine. With ``SDF_EXACT_BAND`` > 0 a grid twice as coarse is built first, and only the
+    nodes within that many of its cells of the surface are queried at full resolution (``refine_sdf``).
     """
-    from ..kernels.object_sdf import build_sdf
+    import hashlib
+    import io
 
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), SDF_CELLS, SDF_SPACING)
+    from ..objects.datasets import cache_dir
+    from ..util import atomic_write_bytes
+
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), SDF_CELLS, SDF_SPACING, SDF_EXACT_BAND)
     if key in _SDF_CACHE:
         return _SDF_CACHE[key]
+    settings = repr((SDF_CELLS, SDF_SPACING, SDF_EXACT_BAND, SDF_BUILD)).encode()
+    digest = hashlib.sha1(np.ascontiguousarray(obj.vertices, np.float64).tobytes()
+                          + np.ascontiguousarray(obj.faces, np.int64).tobytes() + settings).hexdigest()
+    file = cache_dir() / "sdf" / f"{digest}.npz"
+    out = None
+    if file.is_file():
+        try:
+            with np.load(file) as z:
+                out = (z["origin"], float(z["spacing"]), z["dims"], z["values"])
+        except (OSError, ValueError, KeyError):  # a damaged cache file is rebuilt
+            out = None
+    if out is None:
+        out = _build_sdf(obj, device)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, origin=out[0], spacing=np.float64(out[1]), dims=out[2], values=out[3])
+        try:
+            atomic_write_bytes(file, buf.getvalue())
+        except OSError:  # a read-only or full cache costs a rebuild next time, not the run
+            pass
+    if sum(v[3].nbytes for v in _SDF_CACHE.values()) + out[3].nbytes > SDF_MEMORY_CACHE_BYTES:
+        _SDF_CACHE.clear()
+    _SDF_CACHE[key] = out
+    return out
+
+
+def _build_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    from ..kernels.object_sdf import build_sdf, refine_sdf
+
     lo, hi = obj.vertices.min(0), obj.vertices.max(0)
     spacing = float(np.clip((hi - lo).max() / SDF_CELLS, *SDF_SPACING))
     origin = lo - 2.0 * spacing
@@ -87,15 +130,22 @@ def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
         indices=wp.array(obj.faces.astype(np.int32).ravel(), dtype=int, device=dev),
         support_winding_number=True,
     )
+    o = wp.vec3(*origin.astype(np.float32))
     values = wp.zeros(int(np.prod(dims)), dtype=float, device=dev)
-    wp.launch(build_sdf, dim=tuple(int(d) for d in dims),
-              inputs=[mesh.id, wp.vec3(*origin.astype(np.float32)), spacing, wp.vec3i(*dims)],
-              outputs=[values], device=dev)
-    out = (origin.astype(np.float32), spacing, dims, values.numpy().copy())
-    if len(_SDF_CACHE) > 2048:
-        _SDF_CACHE.clear()
-    _SDF_CACHE[key] = out
-    return out
+    if SDF_EXACT_BAND > 0:
+        # A coarse grid of the same origin whose cells contain every fine node (one node to spare).
+        coarse_dims = (-(-(dims - 1) // 2) + 2).astype(np.int32)
+        coarse = wp.zeros(int(np.prod(coarse_dims)), dtype=float, device=dev)
+        wp.launch(build_sdf, dim=tuple(int(d) for d in coarse_dims),
+                  inputs=[mesh.id, o, 2.0 * spacing, wp.vec3i(*coarse_dims)], outputs=[coarse], device=dev)
+        wp.launch(refine_sdf, dim=tuple(int(d) for d in dims),
+                  inputs=[mesh.id, o, spacing, wp.vec3i(*dims), coarse, 2.0 * spacing, wp.vec3i(*coarse_dims),
+                          SDF_EXACT_BAND * 2.0 * spacing],
+                  outputs=[values], device=dev)
+    else:
+        wp.launch(build_sdf, dim=tuple(int(d) for d in dims), inputs=[mesh.id, o, spacing, wp.vec3i(*dims)],
+                  outputs=[values], device=dev)
+    return origin.astype(np.float32), spacing, dims, values.numpy().copy()
 
 
 def finger_template(tile: int, group: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

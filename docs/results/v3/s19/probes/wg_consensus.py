@@ -1,8 +1,12 @@
-"""Ad-hoc probe (session 19): wgripper at dt 2, 1 and 0.5 ms on the trials of session 18's three-engine rows
+"""Ad-hoc probe (session 19; session 20 added --mujoco-geometry): wgripper at dt 2, 1 and 0.5 ms on the trials of
+session 18's three-engine rows
 (``docs/results/v3/s18/rows8``: each report's first 8 objects x 8 trials), scored against MuJoCo, Bullet and
 the *consensus*: the trials on which both references give the same shake label.
 
     python docs/results/v3/s19/probes/wg_consensus.py ROW.json [ROW.json ...] --out FILE.jsonl
+
+With --mujoco-geometry wgripper replays each object as the references simulate it (``mujoco_ref.as_simulated``:
+the union of the convex hull or coacd parts MuJoCo and Bullet are both built from).
 
 One JSON line per row (per-trial wgripper labels at each step included); rows already in FILE are skipped.
 """
@@ -31,6 +35,8 @@ def main() -> None:
     p.add_argument("--dts", default=",".join(str(d) for d in DTS))
     p.add_argument("--override", action="append", default=[], help="SimConfig/TrialConfig field=value (float)")
     p.add_argument("--nudge", type=float, default=0.0, help="move every pose by this much [m] and turn it 0.1 degrees")
+    p.add_argument("--mujoco-geometry", action="store_true",
+                   help="replay each object as the references simulate it (the union of its convex parts)")
     a = p.parse_args()
     dts = [float(x) for x in a.dts.split(",")]
     extra = {k: float(v) for k, v in (o.split("=") for o in a.override)}
@@ -48,10 +54,10 @@ def main() -> None:
         bt = np.array(row["labels"]["bullet"]["shake"], bool).ravel()
         cons = mj == bt
         out = {"row": str(path), "fingers": fingers, "difficulty": row["difficulty"], "trials": int(mj.size),
-               "consensus_trials": int(cons.sum()), "overrides": extra, "nudge_m": a.nudge,
+               "consensus_trials": int(cons.sum()), "overrides": extra, "nudge_m": a.nudge, "mujoco_geometry": a.mujoco_geometry,
                "mujoco_shake": float(mj.mean()), "bullet_shake": float(bt.mean()), "dt": {}}
         for dt in dts:
-            objs, preset, trials, _, u, space = report_inputs(rep, fingers, {"dt": dt, **extra})
+            objs, preset, trials, _, u, space = report_inputs(rep, fingers, {"dt": dt, **extra}, a.mujoco_geometry)
             names = row["objects"]
             objs = [o for o in objs if o.name in names]
             assert [o.name for o in objs] == names, (names, [o.name for o in objs])
