@@ -4,7 +4,6 @@ the given datasets, contact v3.3's settings (40 cells, 1.5-3 mm, every node quer
 
     python docs/results/v3/s20/probes/sdf_cost.py boxes,bottles,adversarial
 """
-"""Build time and size of every object's distance grid, default against finer settings (one process)."""
 import json, sys, time
 import numpy as np
 from wgripper.util import quiet_warp
@@ -16,8 +15,7 @@ for ds in sys.argv[1].split(","):
     objs = load_dataset(ds).objects
     for cells, spacing, band in ((40, (0.0015, 0.003), 0), (80, (0.00075, 0.0015), 2)):
         g.SDF_CELLS, g.SDF_SPACING, g.SDF_EXACT_BAND = cells, spacing, band
-        g.object_sdf(objs[0])  # compile
-        g._SDF_CACHE.clear()
+        g._build_sdf(objs[0])  # compile (object_sdf might read the grid from the disk cache and compile nothing)
         t = time.perf_counter(); sizes = [g._build_sdf(o)[3].size for o in objs]; wall = time.perf_counter() - t
         out[f"{ds}/{cells}"] = {"objects": len(objs), "build_s": round(wall, 2), "mb_total": round(4 * sum(sizes) / 2**20, 1),
                                 "mb_max": round(4 * max(sizes) / 2**20, 2)}

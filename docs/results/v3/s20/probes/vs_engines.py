@@ -29,5 +29,5 @@ for f in a.files:
                   (s == np.array(L["bullet"]["shake"], bool).ravel()).sum(),
                   (np.array(L["mujoco"]["shake"], bool) == np.array(L["bullet"]["shake"], bool)).sum(), g.size]
     print(Path(f).name, {k: {"trials": int(t[0]), "shake_vs_mujoco": round(float(t[1] / t[0]), 3),
-                             "grasp_vs_mujoco": round(t[2] / t[5], 3) if t[5] else None, "shake_vs_bullet": round(t[3] / t[0], 3),
-                             "mujoco_vs_bullet": round(t[4] / t[0], 3)} for k, t in tot.items()})
+                             "grasp_vs_mujoco": round(float(t[2] / t[5]), 3) if t[5] else None,
+                             "shake_vs_bullet": round(float(t[3] / t[0]), 3), "mujoco_vs_bullet": round(float(t[4] / t[0]), 3)} for k, t in tot.items()})
