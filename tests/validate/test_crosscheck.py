@@ -59,6 +59,8 @@ def test_crosscheck_reports_labels_of_both_engines(bench):
     assert rep["finger_pieces"]["flat"]["pieces"] == [1, 1]
     assert rep["finger_pieces"]["designed"]["max_deviation_mm"] <= 0.5
     assert [o["representation"] for o in rep["objects"]] == ["hull", "hull"]
+    # the bench objects are convex: their hulls fill nothing (the sampled surface lies on the hull)
+    assert all(0.0 <= o["fill_mm"]["p99"] <= o["fill_mm"]["max"] < 0.05 for o in rep["objects"])
     assert rep["timing"]["mujoco_trials_per_s"] > 0
 
 

@@ -218,6 +218,13 @@ def test_non_convex_object_is_decomposed(tmp_path, monkeypatch):
     geom = mr.object_geometry(obj, cache=False)
     assert geom.representation == "coacd" and len(geom.parts) >= 2
     assert geom.hull_excess > mr.CONVEX_TOLERANCE
+    # How far the parts fill the L's notch, measured and reported: the hull bridges the 40 x 40 mm notch of the
+    # 20 mm thick L, and buries its floor up to 10 mm deep (the hull's side faces, 10 mm away, are nearest);
+    # the decomposition follows the L.
+    hull = mr.object_geometry(obj, convex_tolerance=10.0, cache=False)
+    assert hull.representation == "hull" and 0.008 < hull.fill[1] <= 0.0101 and hull.fill[0] <= hull.fill[1]
+    assert geom.fill[1] < 0.001
+    assert geom.summary()["fill_mm"]["max"] == round(geom.fill[1] * 1e3, 2)
     mr.object_geometry(obj)
     assert len(list((tmp_path / "coacd").glob("*.npz"))) == 1
     # wgripper's copy of it on MuJoCo's geometry: a closed union of the parts, close to the L, same frame

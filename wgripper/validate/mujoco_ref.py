@@ -304,11 +304,18 @@ class ObjectGeometry:
     """Vertices of each convex part [m], shape [k_i, 3] (MuJoCo takes their hull)."""
     hull_excess: float
     """Hull volume / mesh volume - 1 (NaN when the mesh is not closed)."""
+    fill: tuple[float, float] = (float("nan"), float("nan"))
+    """How far the parts fill the mesh's concavities [m]: the 99th percentile and the largest depth of points
+    spread over the mesh's surface inside the union of the parts (``surface_fill``); 0 where the parts follow
+    the surface. NaN when not measured."""
 
     def summary(self) -> dict:
-        """JSON-ready description (name, representation, part count, hull excess)."""
-        return {"name": self.name, "representation": self.representation, "parts": len(self.parts),
-                "hull_excess": None if not np.isfinite(self.hull_excess) else round(self.hull_excess, 4)}
+        """JSON-ready description (name, representation, part count, hull excess, concavity fill in mm)."""
+        out = {"name": self.name, "representation": self.representation, "parts": len(self.parts),
+               "hull_excess": None if not np.isfinite(self.hull_excess) else round(self.hull_excess, 4)}
+        if np.all(np.isfinite(self.fill)):
+            out["fill_mm"] = {"p99": round(self.fill[0] * 1e3, 2), "max": round(self.fill[1] * 1e3, 2)}
+        return out
 
 
 _GEOMETRY: dict[str, ObjectGeometry] = {}
@@ -333,7 +340,8 @@ def object_geometry(
     """The convex hull of ``obj`` if its mesh is closed and the hull adds at most ``convex_tolerance`` of
     its volume, else a coacd decomposition. Decompositions are cached on disk under the wgripper cache
     folder (``$WGRIPPER_CACHE`` or ~/.cache/wgripper) in ``coacd/``, keyed by a hash of the mesh and the
-    parameters; both are cached in memory for the process.
+    parameters; both are cached in memory for the process. Either way the geometry carries how far it fills
+    the mesh's concavities (``ObjectGeometry.fill``, ``surface_fill``), which reports list per object.
     """
     import trimesh
 
@@ -346,14 +354,38 @@ def object_geometry(
     closed = bool(mesh.is_watertight) and mesh.volume > 0
     excess = float(hull.volume / mesh.volume - 1.0) if closed else float("nan")
     if closed and excess <= convex_tolerance:
-        geom = ObjectGeometry(obj.name, "hull", [np.asarray(hull.vertices, dtype=np.float64)], excess)
+        kind, parts = "hull", [np.asarray(hull.vertices, dtype=np.float64)]
     else:
-        geom = ObjectGeometry(obj.name, "coacd", _coacd_parts(obj, key, threshold, max_parts, cache), excess)
-        log.info("%s: %d convex parts (coacd; hull excess %s)", obj.name, len(geom.parts),
-                 f"{excess:.1%}" if closed else "n/a, open mesh")
+        kind, parts = "coacd", _coacd_parts(obj, key, threshold, max_parts, cache)
+    geom = ObjectGeometry(obj.name, kind, parts, excess, surface_fill(parts, obj.vertices, obj.faces))
+    log.info("%s: %s, %d convex part(s) (hull excess %s), concavities filled up to %.1f mm", obj.name, kind,
+             len(parts), f"{excess:.1%}" if closed else "n/a, open mesh", geom.fill[1] * 1e3)
     if cache:
         _GEOMETRY[key] = geom
     return geom
+
+
+FILL_SAMPLES = 2000
+"""Points spread over a mesh's surface at which ``surface_fill`` measures how deep the parts bury it."""
+
+
+def surface_fill(parts: Sequence[np.ndarray], vertices: np.ndarray, faces: np.ndarray,
+                 samples: int = FILL_SAMPLES) -> tuple[float, float]:
+    """How far convex ``parts`` (vertices [k_i, 3] each) fill the concavities of the mesh (vertices, faces):
+    (99th percentile, largest) depth [m] of ``samples`` points spread evenly over the mesh's surface inside the
+    union of the parts (its distance to the union's surface), 0 for a point outside every part. A hull that
+    bridges a notch buries the notch's floor up to the notch's depth; parts that follow the surface bury
+    nothing."""
+    import trimesh
+    from scipy.spatial import ConvexHull
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    points, _ = trimesh.sample.sample_surface_even(mesh, samples, seed=0)
+    depth = np.zeros(len(points))
+    for part in parts:
+        eq = ConvexHull(np.asarray(part, dtype=np.float64)).equations  # n . x + d <= 0 inside
+        depth = np.maximum(depth, -(points @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+    return float(np.percentile(depth, 99)), float(depth.max())
 
 
 def as_simulated(obj: PreparedObject, geometry: ObjectGeometry | None = None) -> PreparedObject:
