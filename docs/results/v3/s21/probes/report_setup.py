@@ -63,3 +63,30 @@ def heldout_probe_args(doc: str | None = None):
         if t["object"] in names:
             mj[names.index(t["object"]), t["trial"]] = t[a.fingers]["mujoco"]["shake"]
     return a, rep, objs, preset, trials, u, space, sc, mj
+
+
+def step_launches(sim, times):
+    """Simulate ``sim``'s loaded batch (uncaptured) and yield, at each of ``times`` [s], (time, the kernel launches
+    of the step taken there as (kernel, args, kwargs)), for replaying them on their real inputs."""
+    import warp as wp
+
+    orig = wp.launch
+    i = 0
+    for tt in times:
+        target = int(round(tt / sim.sim.dt))
+        while i < target:
+            sim._step(i % 2)
+            i += 1
+        launches = []
+
+        def record(kernel, *a, **k):
+            launches.append((kernel, a, k))
+            return orig(kernel, *a, **k)
+
+        wp.launch = record
+        try:
+            sim._step(i % 2)
+        finally:
+            wp.launch = orig
+        i += 1
+        yield tt, launches
