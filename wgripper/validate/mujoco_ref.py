@@ -369,13 +369,12 @@ FILL_SAMPLES = 2000
 """Points spread over a mesh's surface at which ``surface_fill`` measures how deep the parts bury it."""
 
 
-def surface_fill(parts: Sequence[np.ndarray], vertices: np.ndarray, faces: np.ndarray,
-                 samples: int = FILL_SAMPLES) -> tuple[float, float]:
-    """How far convex ``parts`` (vertices [k_i, 3] each) fill the concavities of the mesh (vertices, faces):
-    (99th percentile, largest) depth [m] of ``samples`` points spread evenly over the mesh's surface inside the
-    union of the parts (its distance to the union's surface), 0 for a point outside every part. A hull that
-    bridges a notch buries the notch's floor up to the notch's depth; parts that follow the surface bury
-    nothing."""
+def surface_depths(parts: Sequence[np.ndarray], vertices: np.ndarray, faces: np.ndarray,
+                   samples: int = FILL_SAMPLES) -> np.ndarray:
+    """Depth [m] of each of ``samples`` points spread evenly over the mesh's surface (vertices, faces) inside the
+    union of the convex ``parts`` (vertices [k_i, 3] each): its distance to the union's surface, 0 for a point
+    outside every part. A hull that bridges a notch buries the notch's floor up to the notch's depth; parts
+    that follow the surface bury nothing."""
     import trimesh
     from scipy.spatial import ConvexHull
 
@@ -385,6 +384,14 @@ def surface_fill(parts: Sequence[np.ndarray], vertices: np.ndarray, faces: np.nd
     for part in parts:
         eq = ConvexHull(np.asarray(part, dtype=np.float64)).equations  # n . x + d <= 0 inside
         depth = np.maximum(depth, -(points @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+    return depth
+
+
+def surface_fill(parts: Sequence[np.ndarray], vertices: np.ndarray, faces: np.ndarray,
+                 samples: int = FILL_SAMPLES) -> tuple[float, float]:
+    """How far convex ``parts`` fill the concavities of the mesh: the (99th percentile, largest) of
+    ``surface_depths`` [m]."""
+    depth = surface_depths(parts, vertices, faces, samples)
     return float(np.percentile(depth, 99)), float(depth.max())
 
 

@@ -7,8 +7,6 @@ setting (coacd threshold : max parts : hull volume tolerance; none given: the re
 """
 import sys, json, time
 import numpy as np
-sys.path.insert(0, str(__import__('pathlib').Path(__file__).parent))
-from report_setup import buried_depths  # noqa: E402
 from wgripper.objects.datasets import load_dataset
 from wgripper.validate import mujoco_ref as M
 from wgripper.util import quiet_warp
@@ -20,7 +18,7 @@ for n in names:
     o = objs[n]
     for st in settings:
         t0 = time.perf_counter(); g = M.object_geometry(o, **st); dt = time.perf_counter() - t0
-        e = buried_depths(g.parts, o) * 1e3
+        e = M.surface_depths(g.parts, o.vertices, o.faces, 5000) * 1e3
         print(json.dumps({"object": n, **st, "kind": g.representation, "parts": len(g.parts), "seconds": round(dt, 1),
                           "surface_buried_mm": {"p50": round(float(np.median(e)), 2), "p90": round(float(np.percentile(e, 90)), 2),
                                                 "p99": round(float(np.percentile(e, 99)), 2), "max": round(float(e.max()), 2)},

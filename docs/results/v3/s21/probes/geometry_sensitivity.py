@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from report_setup import buried_depths, heldout_probe_args  # noqa: E402
+from report_setup import heldout_probe_args  # noqa: E402
 
 from wgripper.sim.trials import run_trials  # noqa: E402
 from wgripper.validate import mujoco_ref as M  # noqa: E402
@@ -39,8 +39,8 @@ def main() -> None:
     same = lambda x, y: round(float((labels[x] == labels[y]).mean()), 4)  # noqa: E731
     out = {
         "report": a.report, "fingers": a.fingers, "objects": names, "trials": int(labels["wgripper_mesh"].size),
-        "geometry": [{"name": n, "refs": f"{g.representation} {len(g.parts)}", "refs_buried_mm": round(float(buried_depths(g.parts, o).max()) * 1e3, 2),
-                      "fine": f"{h.representation} {len(h.parts)}", "fine_buried_mm": round(float(buried_depths(h.parts, o).max()) * 1e3, 2)}
+        "geometry": [{"name": n, "refs": f"{g.representation} {len(g.parts)}", "refs_buried_mm": round(float(M.surface_depths(g.parts, o.vertices, o.faces, 5000).max()) * 1e3, 2),
+                      "fine": f"{h.representation} {len(h.parts)}", "fine_buried_mm": round(float(M.surface_depths(h.parts, o.vertices, o.faces, 5000).max()) * 1e3, 2)}
                      for n, o, g, h in zip(names, objs, coarse, fine)],
         "same_label": {
             "wgripper mesh vs refs' geometry": same("wgripper_mesh", "wgripper_refs_geometry"),

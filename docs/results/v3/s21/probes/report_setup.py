@@ -24,22 +24,6 @@ def report_trials(report: str, names, fingers: str, overrides: dict | None = Non
     return rep, objs, preset, trials, u, space, sc
 
 
-def buried_depths(parts, obj, n: int = 5000):
-    """Depths [m] of ``n`` points spread over ``obj``'s mesh surface inside the union of the convex ``parts``
-    (0 outside every part): where the references' object fills a concavity, the true surface lies that deep."""
-    import numpy as np
-    import trimesh
-    from scipy.spatial import ConvexHull
-
-    m = trimesh.Trimesh(obj.vertices, obj.faces, process=False)
-    pts, _ = trimesh.sample.sample_surface_even(m, n, seed=0)
-    best = np.full(len(pts), -np.inf)
-    for p in parts:
-        eq = ConvexHull(p).equations  # n . x + d <= 0 inside
-        best = np.maximum(best, -(pts @ eq[:, :3].T + eq[:, 3]).max(axis=1))
-    return np.maximum(best, 0.0)
-
-
 def heldout_probe_args(doc: str | None = None):
     """The command line of the probes over one report's held-out trials: REPORT flat|designed [--max-objects N]
     [--out FILE]. Returns (args, report, objects, preset, trials per object, design vector, design space,
