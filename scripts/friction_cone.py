@@ -15,7 +15,7 @@ contact force there: where a designed face carries the part on a slope (its norm
 closing axis) that includes normal force, which no cone bounds, so a ratio a little over 1 is a
 violation only where the part's touched faces are parallel to the pads (a console's sides, a box's). Contact v3.1 clamped friction at mu times each
 sample's explicit spring force; a crowned pad on a flat face made that force chatter, and designed
-fingers held consoles at up to 3.4 x the cone (README, "Contact v3.2").
+fingers held consoles at up to 3.4 x the cone (docs/history.md, "Contact v3.2").
 """
 
 from __future__ import annotations

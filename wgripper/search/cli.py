@@ -196,7 +196,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         from ..validate.cli import reference_and_report
 
         return reference_and_report(Path(args.out), heldout_trials=cfg.evaluation.trials_per_object, device=cfg.device)
-    # A gain counts only if a reference engine shows it too (README, "Measured figures"): say how to check.
+    # A gain counts only if a reference engine shows it too (README, "Where it stands"): say how to check.
     print("before printing these fingers, choose and check them in MuJoCo (the 'validate' extra): "
           f"wgripper reference {args.out}")
     return 0

@@ -181,7 +181,7 @@ class DesignRunConfig:
     dataset: str = "adversarial"
     """Built-in dataset name or a folder of meshes. The default is the one set where design matters in
     both engines under PROTOCOL v3 (contact v3.1): flat fingers score 0.68-0.70 on its held-out objects in
-    MuJoCo, and default-budget ES fingers gain +0.05 to +0.08 there, 3 seeds (README, "Contact v3.1").
+    MuJoCo, and default-budget ES fingers gain +0.05 to +0.08 there, 3 seeds (docs/history.md, "Contact v3.1").
     Flat fingers keep 93-99% of the boxes, the earlier default, through the shake, and MuJoCo does not
     show what designs gain on them in wgripper; fruits, the first default, score 0.99."""
     units: str = NORMALISED
