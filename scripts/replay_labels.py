@@ -42,11 +42,12 @@ def report_inputs(rep: dict, fingers: str, overrides: dict | None = None, mujoco
 
         # The report's labels are of the version it was made under (module text), so no version check.
         cfg = DesignRunConfig.from_toml(Path(rep["run"]) / CONFIG)
-        pool = split_objects(cfg, rep["split"])
         base = cfg.protocol()
+        sampling = get_preset(base, **(overrides or {})).sim.object_sampling()
+        pool = split_objects(cfg, rep["split"], sampling=sampling)
     else:
-        pool = load_dataset(rep["dataset"]).objects
         base = get_preset(rep.get("preset", "design") if isinstance(rep.get("preset"), str) else "design")
+        pool = load_dataset(rep["dataset"], sampling=get_preset(base, **(overrides or {})).sim.object_sampling()).objects
     by_name = {o.name: o for o in pool}
     missing = [n for n in names if n not in by_name]
     if missing:

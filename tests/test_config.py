@@ -60,3 +60,15 @@ def test_shake_turn_limit():
     for bad in (-1.0, 181.0, float("nan")):
         with pytest.raises(ValueError, match="shake_turn_limit"):
             TrialConfig(shake_turn_limit=bad)
+
+
+@pytest.mark.parametrize("kw, msg", [({"finger_sample_spacing": 0.0005}, "finger_sample_spacing"),
+                                     ({"edge_sample_spacing": float("nan")}, "edge_sample_spacing"),
+                                     ({"edge_sample_cap": 96.0}, "edge_sample_cap"),
+                                     ({"hull_sample_cap": -1}, "hull_sample_cap"),
+                                     ({"surface_points": 8}, "surface_points")])
+def test_sampling_settings_are_checked(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        SimConfig(**kw)
+    s = SimConfig(surface_points=256, edge_sample_spacing=0.002, edge_sample_cap=1024, hull_sample_cap=64).object_sampling()
+    assert (s.surface_points, s.edge_spacing, s.edge_cap, s.hull_cap) == (256, 0.002, 1024, 64)

@@ -180,9 +180,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     sets = []
     for name in names:  # every dataset is loaded and checked before any simulation
         if cfg is not None and name == cfg.dataset:  # the run's own objects, at the run's scale and mass
-            objs = load_objects(name, units=cfg.units, mass=cfg.mass, density=cfg.density, count=args.count)
+            objs = load_objects(name, units=cfg.units, mass=cfg.mass, density=cfg.density, count=args.count,
+                                sampling=preset.sim.object_sampling())
         else:
-            objs = load_dataset(name, count=args.count)
+            objs = load_dataset(name, count=args.count, sampling=preset.sim.object_sampling())
         if args.split == "test" and len(objs) < SMALL_FOLDER:  # none held out: new poses of the same parts
             log.info("%s: %d objects, none held out; evaluating %s", name, len(objs), HELD_OUT_SAME_PARTS)
             objs = objs.subset("all")

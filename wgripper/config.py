@@ -190,7 +190,17 @@ class SimConfig:
     angular_damping: float = 0.0
     """Angular damping passed to Newton's integrator [1/s]."""
     surface_points: int = 128
-    """Surface samples per object used for contact."""
+    """Even samples over each object's faces (they meet the floor and the palm) [1]."""
+    edge_sample_spacing: float = 0.005
+    """Spacing of an object's samples along its sharp edges [m], widened to fit ``edge_sample_cap``. The
+    labels are not converged in it (docs/benchmarks.md, "Session 22"); the default is contact v3.5's."""
+    edge_sample_cap: int = 96
+    """Most sharp-edge samples per object [1] (0: none)."""
+    hull_sample_cap: int = 32
+    """Most hull-vertex samples per object [1] (a random subset past it)."""
+    finger_sample_spacing: float = 0.004
+    """Spacing of the finger-surface samples on the inner face, fingertip and sides [m]; 2 mm moved 6.7% of
+    the shake labels of session 18's rows at 2.2-2.7 x the step (docs/benchmarks.md, "Session 22")."""
 
     def __post_init__(self) -> None:
         _check_range("dt", self.dt, 1e-5, 5e-3)
@@ -202,8 +212,19 @@ class SimConfig:
         _check_range("hardening_depth", self.hardening_depth, 0.0, 1.0)
         _check_range("hardening_ratio", self.hardening_ratio, 1.0, 1000.0)
         _check_range("finger_inertia_scale", self.finger_inertia_scale, 0.1, 100.0)
-        if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
-            raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")
+        for name, lo, hi in (("surface_points", 16, 4096), ("edge_sample_cap", 0, 16384), ("hull_sample_cap", 0, 16384)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
+                raise ValueError(f"{name} must be an int in [{lo}, {hi}], got {value!r}")
+        _check_range("edge_sample_spacing", self.edge_sample_spacing, 2.0e-4, 0.05)
+        _check_range("finger_sample_spacing", self.finger_sample_spacing, 1.0e-3, 0.01)
+
+    def object_sampling(self):
+        """The objects' contact sampling these settings ask for (``objects.mesh.ContactSampling``)."""
+        from .objects.mesh import ContactSampling
+
+        return ContactSampling(self.surface_points, self.edge_sample_spacing, self.edge_sample_cap,
+                               self.hull_sample_cap)
 
 
 @dataclass(frozen=True)

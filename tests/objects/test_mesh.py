@@ -120,3 +120,43 @@ def test_folder_prepared_over_processes_matches_one_process(tmp_path, monkeypatc
         np.testing.assert_array_equal(a.points, b.points)
         np.testing.assert_array_equal(a.poses, b.poses)
         assert a.mass == b.mass
+
+
+def test_contact_sampling_sets_the_edge_and_hull_samples():
+    from wgripper.objects.mesh import DEFAULT_SAMPLING, ContactSampling, surface_samples
+
+    box = trimesh.creation.box((0.10, 0.06, 0.04))  # 12 sharp edges, 0.8 m of them; 8 hull vertices
+    counts = {}
+    for spacing, cap in ((0.005, 96), (0.002, 1024), (0.001, 4096), (0.005, 0)):
+        points, normals, weight = surface_samples(box, ContactSampling(128, spacing, cap, 32), 0)
+        feature = np.linalg.norm(normals, axis=1) < 0.5
+        counts[spacing, cap] = int(feature.sum()) - 8
+        # Every feature sample lies on an edge of the box: on two of its faces at once.
+        on_face = np.isclose(np.abs(points[feature]), [0.05, 0.03, 0.02], atol=1e-9)
+        assert (on_face.sum(axis=1) >= 2).all()
+    assert counts[0.005, 96] == 96  # the default cap binds: 0.8 m of edges at 5 mm would be 160
+    assert counts[0.002, 1024] == 400 and counts[0.001, 4096] == 800 and counts[0.005, 0] == 0
+    hull_capped = surface_samples(box, ContactSampling(128, 0.005, 0, 3), 0)[1]
+    assert (np.linalg.norm(hull_capped, axis=1) < 0.5).sum() == 3
+    # The default sampling keeps the cache key prepared datasets have always had; any other gets its own.
+    assert DEFAULT_SAMPLING.key() == "n128"
+    assert ContactSampling(128, 0.002, 1024, 32).key() not in ("n128", ContactSampling(128, 0.001, 4096, 32).key())
+    for bad, msg in (({"surface_points": 8}, "surface_points"), ({"edge_spacing": 0.0}, "edge_spacing"),
+                     ({"edge_cap": -1}, "edge_cap"), ({"hull_cap": 2.5}, "hull_cap")):
+        with pytest.raises(ValueError, match=msg):
+            ContactSampling(**bad)
+
+
+def test_a_finer_sampling_is_cached_apart(tmp_path, monkeypatch):
+    from wgripper.config import SimConfig
+
+    monkeypatch.setenv("WGRIPPER_CACHE", str(tmp_path))
+    default = load_dataset("boxes", count=2)
+    fine = load_dataset("boxes", count=2, sampling=SimConfig(edge_sample_spacing=0.002, edge_sample_cap=1024).object_sampling())
+    assert len(list((tmp_path / "objects").glob("boxes-*.npz"))) == 2
+    for d, f in zip(default.objects, fine.objects):
+        assert len(f.points) > len(d.points) + 200  # a box's ~1 m of edges every 2 mm, not 96 samples
+        np.testing.assert_array_equal(d.poses, f.poses)
+        assert d.mass == f.mass
+    again = load_dataset("boxes", count=2)
+    np.testing.assert_array_equal(again.objects[0].points, default.objects[0].points)

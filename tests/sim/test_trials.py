@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wgripper.config import get_preset
+from wgripper.config import SimConfig, get_preset
 from wgripper.gripper.design import DesignSpace
 from wgripper.sim.executor import merge_by_objects
 from wgripper.sim.trials import run_trials
@@ -93,3 +93,20 @@ def test_bad_inputs_are_refused(bench):
         run_trials(NEUTRAL, bench.objects, 0)
     with pytest.raises(ValueError, match="preset"):
         run_trials(NEUTRAL, bench.objects, 1, preset="nope")
+
+
+def test_finger_sample_spacing_sets_the_finger_template():
+    from wgripper.kernels import finger_contact, finger_surface
+    from wgripper.sim.geometry import finger_template
+
+    inner = {}
+    for spacing in (0.004, 0.002):
+        face, param, area = finger_template(finger_contact.FINGER_TILE, finger_contact.FINGER_GROUP, spacing)
+        real = (face == finger_surface.FACE_INNER) & (area > 0)
+        inner[spacing] = (real.sum(), area[real].max(), param[real])
+        # The inner face's samples span the whole pad, edges included, in both.
+        assert np.allclose(param[real].min(0), [-0.02, -0.03]) and np.allclose(param[real].max(0), [0.02, 0.03])
+    assert inner[0.004][0] == 11 * 16 and inner[0.002][0] == 21 * 31
+    assert inner[0.002][1] == pytest.approx(inner[0.004][1] / 4)
+    with pytest.raises(ValueError, match="finger_sample_spacing"):
+        SimConfig(finger_sample_spacing=0.02)

@@ -23,7 +23,16 @@ from manifold3d import CrossSection, Manifold, OpType
 
 from ..config import PROTOCOL_VERSION
 from ..util import atomic_write_bytes
-from .mesh import MESH_SUFFIXES, ObjectError, PreparedObject, load_mesh, prepare, repair_mesh
+from .mesh import (
+    DEFAULT_SAMPLING,
+    MESH_SUFFIXES,
+    ContactSampling,
+    ObjectError,
+    PreparedObject,
+    load_mesh,
+    prepare,
+    repair_mesh,
+)
 
 log = logging.getLogger(__name__)
 
@@ -255,7 +264,7 @@ def load_dataset(
     *,
     seed: int = 0,
     count: int | None = None,
-    surface_points: int = 128,
+    sampling: ContactSampling = DEFAULT_SAMPLING,
     density: float = 500.0,
     mass_range: tuple[float, float] = (0.05, 0.5),
     workers: int = 1,
@@ -267,11 +276,11 @@ def load_dataset(
         the split stays i % 5 == 4.
     """
     if name == BENCH:
-        return bench_objects(surface_points)
+        return bench_objects(sampling)
     path = Path(name)
     if name not in BUILTIN:
         if path.is_dir():
-            return load_folder(path, seed=seed, surface_points=surface_points, density=density,
+            return load_folder(path, seed=seed, sampling=sampling, density=density,
                                mass_range=mass_range, workers=workers)
         raise ValueError(
             f"unknown dataset {name!r}: expected one of {list(BUILTIN) + [BENCH]} or a folder of meshes"
@@ -279,7 +288,7 @@ def load_dataset(
     n = DATASET_SIZE if count is None else int(count)
     if not 1 <= n <= MAX_COUNT:
         raise ValueError(f"count must be in [1, {MAX_COUNT}], got {count!r}")
-    key = f"{name}-g{GENERATOR_VERSION}-p{PROTOCOL_VERSION}-s{seed}-n{surface_points}-d{density:g}-m{mass_range[0]:g}_{mass_range[1]:g}"
+    key = f"{name}-g{GENERATOR_VERSION}-p{PROTOCOL_VERSION}-s{seed}-{sampling.key()}-d{density:g}-m{mass_range[0]:g}_{mass_range[1]:g}"
     file = cache_dir() / "objects" / f"{key}.npz"
     objects: list[PreparedObject] = _read_cache(file) if file.is_file() else []
     if len(objects) < n:
@@ -291,7 +300,7 @@ def load_dataset(
             objects.append(
                 prepare(
                     mesh, f"{name}/{i:03d}", object_seed(name, i, seed), pose_mode=mode,
-                    surface_points=surface_points, density=density, mass_range=mass_range,
+                    sampling=sampling, density=density, mass_range=mass_range,
                 )
             )
         _write_cache(file, objects)
@@ -310,7 +319,7 @@ def _load_asset_mesh(name: str) -> trimesh.Trimesh:
         return load_mesh(path)
 
 
-def bench_objects(surface_points: int = 128) -> ObjectSet:
+def bench_objects(sampling: ContactSampling = DEFAULT_SAMPLING) -> ObjectSet:
     """The four `bench` objects of docs/protocol.md, not rescaled: cube, upright cylinder, sphere, shipped hull."""
     meshes = [
         ("bench/cube", trimesh.creation.box((0.05, 0.05, 0.05)), "as_given"),
@@ -319,7 +328,7 @@ def bench_objects(surface_points: int = 128) -> ObjectSet:
         ("bench/hull", _load_asset_mesh(BENCH_HULL), "most_stable"),
     ]
     objects = [
-        prepare(m, name, 1000 + i, normalise=False, pose_mode=mode, surface_points=surface_points)
+        prepare(m, name, 1000 + i, normalise=False, pose_mode=mode, sampling=sampling)
         for i, (name, m, mode) in enumerate(meshes)
     ]
     return ObjectSet(BENCH, objects, np.array(["train"] * 4))
@@ -367,7 +376,7 @@ def prepare_files(files: list[Path], scale: float | None, seed: int, workers: in
 
 
 def load_folder(
-    path: Path, *, seed: int = 0, surface_points: int = 128, density: float = 500.0,
+    path: Path, *, seed: int = 0, sampling: ContactSampling = DEFAULT_SAMPLING, density: float = 500.0,
     mass_range: tuple[float, float] = (0.05, 0.5), workers: int = 1,
 ) -> ObjectSet:
     """Every mesh file in ``path`` (sorted by name); broken files are skipped with a warning. ``workers``:
@@ -376,7 +385,7 @@ def load_folder(
     if not files:
         raise ValueError(f"{path}: folder holds no mesh files (expected {', '.join(MESH_SUFFIXES)})")
     objects = []
-    for f, obj in zip(files, prepare_files(files, None, seed, workers, surface_points=surface_points,
+    for f, obj in zip(files, prepare_files(files, None, seed, workers, sampling=sampling,
                                            density=density, mass_range=mass_range)):
         if isinstance(obj, ObjectError):
             log.warning("skipping %s", obj)

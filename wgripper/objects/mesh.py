@@ -31,6 +31,59 @@ MAX_POSES = 8
 """Resting poses kept per object (the most probable ones, renormalised)."""
 
 
+SHARP_EDGE_ANGLE = np.radians(30.0)
+"""Edges whose faces meet at more than this angle are sharp features: sampled along their length."""
+EDGE_SAMPLE_SPACING = 0.005
+"""Spacing of samples along sharp edges [m]."""
+MAX_FEATURE_POINTS = 96
+"""Cap on sharp-edge samples per object (their spacing widens to fit)."""
+MAX_HULL_POINTS = 32
+"""Cap on hull-vertex samples per object."""
+
+
+@dataclass(frozen=True)
+class ContactSampling:
+    """How densely an object is sampled for contact (``SimConfig``'s fields of the same names set it for a run).
+
+    Labels depend on it: refining the edge samples from the default (at most 96, about 11 mm apart on boxes and
+    adversarial objects) to 2 mm moved 11% of the shake labels of session 18's cross-check rows, and to 1 mm
+    another 11%, against 5.6% for a 0.1 mm nudge of every pose (docs/benchmarks.md, "Session 22"); these fields
+    exist so that such convergence checks need no patch.
+    """
+
+    surface_points: int = 128
+    """Even samples over the faces (they meet the floor and the palm; the fingers meet faces through their
+    own surface samples)."""
+    edge_spacing: float = EDGE_SAMPLE_SPACING
+    """Spacing of the samples along sharp edges [m] (widened to fit ``edge_cap``)."""
+    edge_cap: int = MAX_FEATURE_POINTS
+    """Most sharp-edge samples an object carries."""
+    hull_cap: int = MAX_HULL_POINTS
+    """Most hull-vertex samples an object carries (a random subset past it)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
+            raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")
+        if not isinstance(self.edge_spacing, (int, float)) or not 2.0e-4 <= self.edge_spacing <= 0.05:
+            raise ValueError(f"edge_spacing must be in [0.0002, 0.05] m, got {self.edge_spacing!r}")
+        for name in ("edge_cap", "hull_cap"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or not 0 <= v <= 16384:
+                raise ValueError(f"{name} must be an int in [0, 16384], got {v!r}")
+
+    def key(self) -> str:
+        """This sampling in a prepared-object cache key: 'n<surface_points>' alone for the default edges and
+        hull (the key prepared datasets have always had), more where they differ."""
+        key = f"n{self.surface_points}"
+        if (self.edge_spacing, self.edge_cap, self.hull_cap) != (EDGE_SAMPLE_SPACING, MAX_FEATURE_POINTS,
+                                                                 MAX_HULL_POINTS):
+            key += f"-e{self.edge_spacing * 1e3:g}mm{self.edge_cap}-h{self.hull_cap}"
+        return key
+
+
+DEFAULT_SAMPLING = ContactSampling()
+
+
 class ObjectError(ValueError):
     """An object file or mesh that cannot be used; the message names it and the reason."""
 
@@ -127,7 +180,7 @@ def prepare(
     density: float = 500.0,
     mass_range: tuple[float, float] = (0.05, 0.5),
     pose_mode: str = "stable",
-    surface_points: int = 128,
+    sampling: ContactSampling = DEFAULT_SAMPLING,
 ) -> PreparedObject:
     """Normalise ``mesh`` and precompute everything a trial needs.
 
@@ -151,7 +204,7 @@ def prepare(
     inertia_per_mass = np.asarray(solid_c.moment_inertia, dtype=np.float64) / solid_c.mass
     mass = float(np.clip(density * volume, *mass_range))
 
-    points, normals, weight = surface_samples(mesh, surface_points, seed)
+    points, normals, weight = surface_samples(mesh, sampling, seed)
     if pose_mode == "as_given":
         poses, probs = np.eye(3)[None], np.ones(1)
     elif pose_mode in ("stable", "most_stable"):
@@ -176,32 +229,26 @@ def prepare(
     )
 
 
-SHARP_EDGE_ANGLE = np.radians(30.0)
-"""Edges whose faces meet at more than this angle are sharp features: sampled along their length."""
-EDGE_SAMPLE_SPACING = 0.005
-"""Spacing of samples along sharp edges [m]."""
-MAX_FEATURE_POINTS = 96
-"""Cap on sharp-edge samples per object (their spacing widens to fit)."""
-MAX_HULL_POINTS = 32
-"""Cap on hull-vertex samples per object."""
 
 
-def surface_samples(mesh: trimesh.Trimesh, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def surface_samples(mesh: trimesh.Trimesh, sampling: ContactSampling, seed: int
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact samples of a mesh: (points [P, 3] m, normals [P, 3], area weights [P] per cm^2).
 
-    ``count`` even samples on the faces carry their face's outward normal; samples along sharp edges
-    (dihedral angle over 30 degrees, every 5 mm) and the hull's vertices carry a zero normal, marking a
-    feature whose contact normal is the touching finger's. Face samples share the mesh area; a feature
-    sample weighs as much as a face sample.
+    ``sampling.surface_points`` even samples on the faces carry their face's outward normal; samples along
+    sharp edges (dihedral angle over 30 degrees, every ``edge_spacing`` up to ``edge_cap`` of them) and the
+    hull's vertices (up to ``hull_cap``) carry a zero normal, marking a feature whose contact normal is the
+    touching finger's. Face samples share the mesh area; a feature sample weighs as much as a face sample.
     """
+    count = sampling.surface_points
     points, faces = trimesh.sample.sample_surface_even(mesh, count, seed=seed)
     if len(points) < count // 2:
         points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
     normals = np.asarray(mesh.face_normals)[faces]
-    features = [_sharp_edge_samples(mesh)]
+    features = [_sharp_edge_samples(mesh, sampling.edge_spacing, sampling.edge_cap)]
     hull_v = np.asarray(mesh.convex_hull.vertices)
-    if len(hull_v) > MAX_HULL_POINTS:
-        hull_v = hull_v[np.random.default_rng(seed + 1).choice(len(hull_v), MAX_HULL_POINTS, replace=False)]
+    if len(hull_v) > sampling.hull_cap:
+        hull_v = hull_v[np.random.default_rng(seed + 1).choice(len(hull_v), sampling.hull_cap, replace=False)]
     features.append(hull_v)
     feature = np.concatenate(features)
     weight = np.full(len(points) + len(feature), mesh.area / max(1, len(points)) / 1e-4)
@@ -212,8 +259,10 @@ def surface_samples(mesh: trimesh.Trimesh, count: int, seed: int) -> tuple[np.nd
     )
 
 
-def _sharp_edge_samples(mesh: trimesh.Trimesh) -> np.ndarray:
-    """Points along the mesh's sharp edges [m], shape [E, 3] (evenly over their total length)."""
+def _sharp_edge_samples(mesh: trimesh.Trimesh, spacing: float = EDGE_SAMPLE_SPACING,
+                        cap: int = MAX_FEATURE_POINTS) -> np.ndarray:
+    """Points along the mesh's sharp edges [m], shape [E, 3]: every ``spacing`` [m] evenly over their total
+    length, at most ``cap`` of them (none for cap 0)."""
     try:
         angles = np.asarray(mesh.face_adjacency_angles)
         edges = np.asarray(mesh.face_adjacency_edges)[angles > SHARP_EDGE_ANGLE]
@@ -224,7 +273,9 @@ def _sharp_edge_samples(mesh: trimesh.Trimesh) -> np.ndarray:
     a, b = mesh.vertices[edges[:, 0]], mesh.vertices[edges[:, 1]]
     length = np.linalg.norm(b - a, axis=1)
     total = float(length.sum())
-    n = int(min(MAX_FEATURE_POINTS, max(1, total // EDGE_SAMPLE_SPACING)))
+    if cap <= 0:
+        return np.zeros((0, 3))
+    n = int(min(cap, max(1, total // spacing)))
     # n points at equal arc length over the concatenated edges, each at the middle of its interval.
     s = (np.arange(n) + 0.5) * total / n
     ends = np.cumsum(length)

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 from ..config import TrialConfig
 from ..gripper.design import OPEN_GAP
 from .datasets import BENCH, BUILTIN, ObjectSet, load_dataset, prepare_files
-from .mesh import MESH_SUFFIXES, ObjectError, PreparedObject
+from .mesh import DEFAULT_SAMPLING, MESH_SUFFIXES, ContactSampling, ObjectError, PreparedObject
 
 log = logging.getLogger(__name__)
 
@@ -87,7 +87,7 @@ def load_objects(
     density: float | None = None,
     count: int | None = None,
     seed: int = 0,
-    surface_points: int = 128,
+    sampling: ContactSampling = DEFAULT_SAMPLING,
     workers: int = 1,
 ) -> ObjectSet:
     """A run's objects: a built-in dataset or a folder, normalised (the protocol) or at true scale.
@@ -101,15 +101,15 @@ def load_objects(
     rho = PROTOCOL_DENSITY if density is None else float(density)
     if units == NORMALISED:
         mass_range = (float(mass), float(mass)) if mass is not None else PROTOCOL_MASS_RANGE
-        return load_dataset(dataset, seed=seed, count=count, surface_points=surface_points, density=rho,
+        return load_dataset(dataset, seed=seed, count=count, sampling=sampling, density=rho,
                             mass_range=mass_range, workers=workers)
     return load_parts(Path(dataset), units=units, mass=mass, density=rho, seed=seed,
-                      surface_points=surface_points, workers=workers)
+                      sampling=sampling, workers=workers)
 
 
 def load_parts(
     path: Path, *, units: str, mass: float | None = None, density: float = PROTOCOL_DENSITY, seed: int = 0,
-    surface_points: int = 128, fit_clearance: float = TrialConfig.fit_clearance, workers: int = 1,
+    sampling: ContactSampling = DEFAULT_SAMPLING, fit_clearance: float = TrialConfig.fit_clearance, workers: int = 1,
 ) -> ObjectSet:
     """Every mesh file in folder ``path`` at true scale (sorted by name; broken files skipped with a warning).
 
@@ -129,7 +129,7 @@ def load_parts(
     lo, hi = TRUE_SCALE_MASS_RANGE
     objects = []
     for f, obj in zip(files, prepare_files(files, UNITS[units], seed, workers, density=density,
-                                           mass_range=mass_range, surface_points=surface_points)):
+                                           mass_range=mass_range, sampling=sampling)):
         if isinstance(obj, ObjectError):
             log.warning("skipping %s", obj)
             continue

@@ -340,12 +340,15 @@ class RunState:
     """es-gen: the model's adapted weights ("weights") and the run's recent trials it fits ("rows")."""
 
 
-def run_objects(cfg: DesignRunConfig):
+def run_objects(cfg: DesignRunConfig, sampling=None):
     """(train, test) objects of a run's dataset, scaled and weighed as the run says (``units``, ``mass``,
-    ``density``). A dataset of fewer than 5 objects has no test object under the every-fifth split; test
-    is then the training objects, judged on new poses (the held-out seed), and ``held_out_kind`` says so."""
+    ``density``) and sampled for contact as its physics says (or as ``sampling``, an
+    ``objects.mesh.ContactSampling``, asks). A dataset of fewer than 5 objects has no test object under the
+    every-fifth split; test is then the training objects, judged on new poses (the held-out seed), and
+    ``held_out_kind`` says so."""
     objs = load_objects(cfg.dataset, units=cfg.units, mass=cfg.mass, density=cfg.density,
-                        count=cfg.dataset_count or None, seed=0, workers=cfg.workers)
+                        count=cfg.dataset_count or None, seed=0, workers=cfg.workers,
+                        sampling=sampling or cfg.protocol().sim.object_sampling())
     if cfg.gripper != "generic":  # the generic opening is the one load_objects already checks against
         check_objects_fit(objs.objects, get_gripper(cfg.gripper), PRESETS[cfg.preset].trial.fit_clearance,
                           what=cfg.dataset, true_scale=cfg.units != NORMALISED)

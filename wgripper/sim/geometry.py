@@ -148,8 +148,11 @@ def _build_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
     return origin.astype(np.float32), spacing, dims, values.numpy().copy()
 
 
-def finger_template(tile: int, group: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The finger-surface sample template: (face [S] int, parameters [S, 2], cell area [S] m^2).
+def finger_template(tile: int, group: int, spacing: float = FINGER_SAMPLE_SPACING
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The finger-surface sample template: (face [S] int, parameters [S, 2], cell area [S] m^2), the inner
+    face, fingertip and sides sampled every ``spacing`` [m] (``SimConfig.finger_sample_spacing``), the back
+    every ``BACK_SAMPLE_SPACING``.
 
     Faces and parameters as ``kernels.finger_surface.place_finger_samples`` reads them. Each face's grid
     is cut into near-square groups of at most ``group`` tiles, and each group into near-square tiles of at
@@ -167,7 +170,7 @@ def finger_template(tile: int, group: int) -> tuple[np.ndarray, np.ndarray, np.n
     def split(axis, side):
         return np.array_split(axis, -(-len(axis) // side))
 
-    hw, hh, sp = FINGER_WIDTH / 2, FINGER_HEIGHT / 2, FINGER_SAMPLE_SPACING
+    hw, hh, sp = FINGER_WIDTH / 2, FINGER_HEIGHT / 2, spacing
     lam_step = sp / FINGER_THICKNESS
     faces = [
         (fs.FACE_INNER, *grid(-hw, hw, -hh, hh, sp, sp)),

@@ -240,7 +240,8 @@ class TrialSimulator:
             self.grasp, self.shake, self.nonfinite = z(int), z(int), z(int)
             self.penetration, self.hold_penetration = z(), z()
         self.sums = ContactSums.zeros(n, self.device)
-        face, param, area = finger_template(finger_contact.FINGER_TILE, finger_contact.FINGER_GROUP)
+        face, param, area = finger_template(finger_contact.FINGER_TILE, finger_contact.FINGER_GROUP,
+                                            self.sim.finger_sample_spacing)
         self.finger_template = (
             wp.array(face, dtype=int, device=self.device),
             wp.array(param.astype(np.float32), dtype=wp.vec2, device=self.device),

@@ -300,18 +300,20 @@ def crosscheck(
     return report
 
 
-def split_objects(cfg, split: str, max_objects: int | None = None) -> list[PreparedObject]:
+def split_objects(cfg, split: str, max_objects: int | None = None, sampling=None) -> list[PreparedObject]:
     """The objects of design run config ``cfg`` in ``split``: 'test' and 'train' as the run split them
-    (``design_run.run_objects``), 'all' the whole dataset; at most ``max_objects`` of them."""
+    (``design_run.run_objects``), 'all' the whole dataset; at most ``max_objects`` of them; sampled for
+    contact as the run's physics says, or as ``sampling`` (``objects.mesh.ContactSampling``) asks."""
     from ..objects.datasets import load_dataset
     from ..search.design_run import run_objects
 
     if split not in ("test", "train", "all"):
         raise ValueError(f"split must be 'test', 'train' or 'all', got {split!r}")
     if split == "all":
-        objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None).objects
+        objs = load_dataset(cfg.dataset, seed=0, count=cfg.dataset_count or None,
+                            sampling=sampling or cfg.protocol().sim.object_sampling()).objects
     else:
-        train, test = run_objects(cfg)
+        train, test = run_objects(cfg, sampling)
         objs = (test if split == "test" else train).objects
     return objs[:max_objects] if max_objects else objs
 

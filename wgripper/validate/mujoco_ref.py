@@ -403,7 +403,7 @@ def as_simulated(obj: PreparedObject, geometry: ObjectGeometry | None = None) ->
     import manifold3d
     import trimesh
 
-    from ..objects.mesh import surface_samples
+    from ..objects.mesh import ContactSampling, surface_samples
 
     geometry = geometry or object_geometry(obj)
     hulls = [manifold3d.Manifold.hull_points(np.asarray(p, dtype=np.float64)) for p in geometry.parts]
@@ -413,7 +413,7 @@ def as_simulated(obj: PreparedObject, geometry: ObjectGeometry | None = None) ->
     if not mesh.is_watertight:
         raise ValueError(f"{obj.name}: the union of its {len(hulls)} convex parts is not a closed mesh")
     faces = max(16, int(np.sum(np.linalg.norm(obj.point_normal, axis=1) > 0.5)))
-    points, normals, weight = surface_samples(mesh, faces, 0)
+    points, normals, weight = surface_samples(mesh, ContactSampling(surface_points=faces), 0)
     return dataclasses.replace(obj, vertices=np.asarray(mesh.vertices, dtype=np.float64),
                                faces=np.asarray(mesh.faces, dtype=np.int64), points=points.astype(np.float32),
                                point_normal=normals.astype(np.float32), point_weight=weight.astype(np.float32))

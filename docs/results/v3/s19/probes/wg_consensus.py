@@ -33,13 +33,14 @@ def main() -> None:
     p.add_argument("rows", nargs="+", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--dts", default=",".join(str(d) for d in DTS))
-    p.add_argument("--override", action="append", default=[], help="SimConfig/TrialConfig field=value (float)")
+    p.add_argument("--override", action="append", default=[], help="SimConfig/TrialConfig field=value (int or float)")
     p.add_argument("--nudge", type=float, default=0.0, help="move every pose by this much [m] and turn it 0.1 degrees")
     p.add_argument("--mujoco-geometry", action="store_true",
                    help="replay each object as the references simulate it (the union of its convex parts)")
     a = p.parse_args()
     dts = [float(x) for x in a.dts.split(",")]
-    extra = {k: float(v) for k, v in (o.split("=") for o in a.override)}
+    # An int where the field is a count (session 22's sampling caps), else a float.
+    extra = {k: int(v) if v.lstrip("-").isdigit() else float(v) for k, v in (o.split("=") for o in a.override)}
     done = set()
     if a.out.exists():
         done = {json.loads(line)["row"] for line in a.out.read_text().splitlines() if line.strip()}

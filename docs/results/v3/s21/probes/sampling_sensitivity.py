@@ -16,7 +16,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from report_setup import heldout_probe_args  # noqa: E402
 
-from wgripper.objects.mesh import surface_samples  # noqa: E402
+from wgripper.objects.mesh import ContactSampling, surface_samples  # noqa: E402
 from wgripper.sim.trials import run_trials  # noqa: E402
 
 VARIANTS = {"seed 1": (128, 1), "seed 2": (128, 2), "256": (256, 0), "512": (512, 0)}
@@ -26,7 +26,7 @@ def resampled(obj, count: int, seed: int):
     import trimesh
 
     mesh = trimesh.Trimesh(obj.vertices, obj.faces, process=False)
-    points, normals, weight = surface_samples(mesh, count, seed)
+    points, normals, weight = surface_samples(mesh, ContactSampling(surface_points=count), seed)
     return dataclasses.replace(obj, points=points.astype(np.float32), point_normal=normals.astype(np.float32),
                                point_weight=weight.astype(np.float32))
 
