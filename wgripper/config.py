@@ -198,6 +198,12 @@ class SimConfig:
     """Most sharp-edge samples per object [1] (0: none)."""
     hull_sample_cap: int = 32
     """Most hull-vertex samples per object [1] (a random subset past it)."""
+    sdf_cells: int = 80
+    """Cells of each object's distance grid along its largest extent [1], the spacing clamped to
+    ``sdf_spacing``: contact v3.5's 80 and 0.75-1.5 mm. Half the spacing (160, 0.375-0.75 mm) moved 7.2% of the
+    shake labels of session 18's rows, a 0.1 mm nudge 5.6% (docs/benchmarks.md, "Session 22")."""
+    sdf_spacing: tuple[float, float] = (0.00075, 0.0015)
+    """Smallest and largest spacing of an object's distance grid [m]."""
     finger_sample_spacing: float = 0.004
     """Spacing of the finger-surface samples on the inner face, fingertip and sides [m]; 2 mm moved 6.7% of
     the shake labels of session 18's rows at 2.2-2.7 x the step (docs/benchmarks.md, "Session 22")."""
@@ -218,6 +224,13 @@ class SimConfig:
                 raise ValueError(f"{name} must be an int in [{lo}, {hi}], got {value!r}")
         _check_range("edge_sample_spacing", self.edge_sample_spacing, 2.0e-4, 0.05)
         _check_range("finger_sample_spacing", self.finger_sample_spacing, 1.0e-3, 0.01)
+        if not isinstance(self.sdf_cells, int) or isinstance(self.sdf_cells, bool) or not 8 <= self.sdf_cells <= 1024:
+            raise ValueError(f"sdf_cells must be an int in [8, 1024], got {self.sdf_cells!r}")
+        if (not isinstance(self.sdf_spacing, (tuple, list)) or len(self.sdf_spacing) != 2
+                or not all(isinstance(x, (int, float)) and 5.0e-5 <= x <= 0.01 for x in self.sdf_spacing)
+                or self.sdf_spacing[0] > self.sdf_spacing[1]):
+            raise ValueError(f"sdf_spacing must be (smallest, largest) in [5e-05, 0.01] m, smallest first, "
+                             f"got {self.sdf_spacing!r}")
 
     def object_sampling(self):
         """The objects' contact sampling these settings ask for (``objects.mesh.ContactSampling``)."""

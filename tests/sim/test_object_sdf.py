@@ -92,3 +92,23 @@ def test_grid_is_cached_on_disk(grid_settings, tmp_path):
     grid_settings.setattr(geometry, "SDF_CELLS", 60)
     geometry.object_sdf(obj)
     assert len(list((tmp_path / "sdf").glob("*.npz"))) == 2
+
+
+def test_the_grid_follows_the_sim_settings(grid_settings):
+    """``SimConfig.sdf_cells`` / ``sdf_spacing`` set the grid (no constant patched), each cached apart, and a
+    wrong value is refused naming the field."""
+    from wgripper.config import SimConfig
+
+    obj = _box("sdf-settings-box")
+    default = geometry.object_sdf(obj)
+    fine = SimConfig(sdf_cells=160, sdf_spacing=(0.000375, 0.00075))
+    origin, h, dims, values = geometry.object_sdf(obj, cells=fine.sdf_cells, spacing=fine.sdf_spacing)
+    assert default[1] == pytest.approx(0.00125) and h == pytest.approx(0.000625)  # 0.10 m over 80 and 160 cells
+    near = np.abs(values) < 0.002  # inside the band queried from the mesh (two coarse cells, 2.5 mm)
+    np.testing.assert_allclose(values[near], _box_distance(_nodes(origin, h, dims), np.zeros(3))[near], atol=1e-5)
+    from wgripper.objects.datasets import cache_dir
+
+    assert len(list((cache_dir() / "sdf").glob("*.npz"))) == 2
+    for bad in ({"sdf_cells": 4}, {"sdf_spacing": (0.002, 0.001)}, {"sdf_spacing": (0.0, 0.001)}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            SimConfig(**bad)

@@ -75,8 +75,11 @@ SDF_MEMORY_CACHE_BYTES = 1 << 30
 """The in-memory grids of a process are dropped when they would exceed this (1 GiB); the disk keeps them."""
 
 
-def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
-    """The object's signed distance grid: (origin [3] m, spacing m, dims [3] int, values [nx*ny*nz] m).
+def object_sdf(obj: PreparedObject, device=None, cells: int | None = None,
+               spacing: tuple[float, float] | None = None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """The object's signed distance grid: (origin [3] m, spacing m, dims [3] int, values [nx*ny*nz] m), of
+    ``cells`` cells along its largest extent (default ``SDF_CELLS``) with the spacing clamped to ``spacing``
+    (smallest, largest) [m] (default ``SDF_SPACING``; ``SimConfig.sdf_cells`` and ``sdf_spacing`` set both).
 
     Built with Warp mesh queries (``kernels.object_sdf``), kept in memory per object and on disk under the
     object cache (``sdf/``, keyed by the mesh and the grid settings; ``WGRIPPER_CACHE``), so each object's grid
@@ -89,10 +92,12 @@ def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
     from ..objects.datasets import cache_dir
     from ..util import atomic_write_bytes
 
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), SDF_CELLS, SDF_SPACING, SDF_EXACT_BAND)
+    cells = SDF_CELLS if cells is None else int(cells)
+    spacing = SDF_SPACING if spacing is None else tuple(float(x) for x in spacing)
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), cells, spacing, SDF_EXACT_BAND)
     if key in _SDF_CACHE:
         return _SDF_CACHE[key]
-    settings = repr((SDF_CELLS, SDF_SPACING, SDF_EXACT_BAND, SDF_BUILD)).encode()
+    settings = repr((cells, spacing, SDF_EXACT_BAND, SDF_BUILD)).encode()
     digest = hashlib.sha1(np.ascontiguousarray(obj.vertices, np.float64).tobytes()
                           + np.ascontiguousarray(obj.faces, np.int64).tobytes() + settings).hexdigest()
     file = cache_dir() / "sdf" / f"{digest}.npz"
@@ -104,7 +109,7 @@ def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
         except (OSError, ValueError, KeyError):  # a damaged cache file is rebuilt
             out = None
     if out is None:
-        out = _build_sdf(obj, device)
+        out = _build_sdf(obj, device, cells, spacing)
         buf = io.BytesIO()
         np.savez_compressed(buf, origin=out[0], spacing=np.float64(out[1]), dims=out[2], values=out[3])
         try:
@@ -117,11 +122,12 @@ def object_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.
     return out
 
 
-def _build_sdf(obj: PreparedObject, device=None) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+def _build_sdf(obj: PreparedObject, device, cells: int, bounds: tuple[float, float]
+               ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
     from ..kernels.object_sdf import build_sdf, refine_sdf
 
     lo, hi = obj.vertices.min(0), obj.vertices.max(0)
-    spacing = float(np.clip((hi - lo).max() / SDF_CELLS, *SDF_SPACING))
+    spacing = float(np.clip((hi - lo).max() / cells, *bounds))
     origin = lo - 2.0 * spacing
     dims = (np.ceil((hi - lo) / spacing).astype(np.int32) + 5)
     dev = wp.get_device(device)

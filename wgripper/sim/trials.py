@@ -302,7 +302,7 @@ class TrialSimulator:
 
         self.finger_chunk_center, self.finger_chunk_radius = spheres(self._fc.FINGER_TILE)
         self.finger_group_center, self.finger_group_radius = spheres(self._fc.FINGER_TILE * self._fc.FINGER_GROUP)
-        sdfs = [object_sdf(o) for o in objects]
+        sdfs = [object_sdf(o, cells=self.sim.sdf_cells, spacing=self.sim.sdf_spacing) for o in objects]
         sizes = np.array([len(g[3]) for g in sdfs])
         self.object_sdf_start = wp.array(np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32), dtype=int,
                                          device=dev)

@@ -39,8 +39,12 @@ def main() -> None:
                    help="replay each object as the references simulate it (the union of its convex parts)")
     a = p.parse_args()
     dts = [float(x) for x in a.dts.split(",")]
-    # An int where the field is a count (session 22's sampling caps), else a float.
-    extra = {k: int(v) if v.lstrip("-").isdigit() else float(v) for k, v in (o.split("=") for o in a.override)}
+    # An int where the value is one (session 22's sampling counts), a tuple of floats where it has commas
+    # (sdf_spacing=0.000375,0.00075), else a float.
+    def value(v: str):
+        return int(v) if v.lstrip("-").isdigit() else tuple(map(float, v.split(","))) if "," in v else float(v)
+
+    extra = {k: value(v) for k, v in (o.split("=") for o in a.override)}
     done = set()
     if a.out.exists():
         done = {json.loads(line)["row"] for line in a.out.read_text().splitlines() if line.strip()}
