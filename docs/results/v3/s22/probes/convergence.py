@@ -5,7 +5,8 @@ Each VARIANT is a ``s19/probes/wg_consensus.py`` output (2 ms) over the same thr
 defaults'. For each variant the table gives: the share of shake and grasp labels equal to those of the variant
 named in its ``~`` (the resolution it refines; default: the first), its agreement with the consensus (the trials
 MuJoCo and Bullet label alike) and its difference from the first's, with a 95% bootstrap interval over objects
-(an object is one cluster across rows), and its shake success per (dataset, D, fingers) beside MuJoCo's and Bullet's.
+(an object is one cluster across rows), its shake success per (dataset, D, fingers) beside MuJoCo's and Bullet's,
+and per set the share of its shake labels that differ from its ``~`` variant's.
 
     python docs/results/v3/s22/probes/convergence.py NAME=FILE.jsonl[~OTHER] [NAME=FILE.jsonl[~OTHER] ...] [--json OUT]
 """
@@ -38,6 +39,8 @@ def main() -> None:
     ref = {}
     clusters = defaultdict(lambda: defaultdict(lambda: np.zeros(2)))  # variant -> object -> [consensus, right]
     rates = defaultdict(lambda: defaultdict(lambda: np.zeros(2)))     # set -> engine/variant -> [held, trials]
+    moved = defaultdict(lambda: defaultdict(lambda: np.zeros(2)))     # set -> variant -> [labels moved, trials]
+    against = {name: other or specs[0][0] for name, _, other in specs}
     for k in rows:
         row = json.loads(Path(k).read_text())
         rep = json.loads(Path(row["report"]).read_text())
@@ -51,6 +54,8 @@ def main() -> None:
         for name, r in runs.items():
             lab = np.array(r[k]["dt"]["0.002"]["labels"], bool).reshape(n, -1)
             rates[key][name] += [lab.sum(), lab.size]
+            other = np.array(runs[against[name]][k]["dt"]["0.002"]["labels"], bool).reshape(n, -1)
+            moved[key][name] += [(lab != other).sum(), lab.size]
             for o, obj in enumerate(row["objects"]):
                 clusters[name][(rep["dataset"], obj)] += [cons[o].sum(), ((lab[o] == mj[o]) & cons[o]).sum()]
     out = {"rows": len(rows), "variants": {}}
@@ -76,6 +81,7 @@ def main() -> None:
             "difference": round((arr[:, 1].sum() - base_arr[:, 1].sum()) / base_arr[:, 0].sum(), 4),
             "ci95_over_objects": [round(float(x), 4) for x in np.percentile(diff, [2.5, 97.5])]}
     out["shake_success"] = {key: {e: round(v[0] / v[1], 3) for e, v in d.items()} for key, d in sorted(rates.items())}
+    out["shake_labels_moved"] = {key: {e: round(v[0] / v[1], 3) for e, v in d.items()} for key, d in sorted(moved.items())}
     names = [s[0] for s in specs]
     print(f"{out['rows']} rows, {len(objects)} objects, {int(base_arr[:, 0].sum())} consensus trials\n")
     print("| variant | against | shake labels same | grasp labels same | agreement with consensus | difference [95% over objects] |")
@@ -88,6 +94,9 @@ def main() -> None:
     print("\nshake success per set: MuJoCo, Bullet, " + ", ".join(names))
     for key, d in out["shake_success"].items():
         print(f"  {key:28s} {d['mujoco']:.2f} {d['bullet']:.2f} | " + " ".join(f"{d[n]:.2f}" for n in names))
+    print("\nshare of shake labels that move against each variant's 'against', per set: " + ", ".join(names))
+    for key, d in out["shake_labels_moved"].items():
+        print(f"  {key:28s} " + " ".join(f"{d[n]:.3f}" for n in names))
     if a.json:
         a.json.write_text(json.dumps(out, indent=1) + "\n")
 
