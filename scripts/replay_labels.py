@@ -42,12 +42,12 @@ def report_inputs(rep: dict, fingers: str, overrides: dict | None = None, mujoco
 
         # The report's labels are of the version it was made under (module text), so no version check.
         cfg = DesignRunConfig.from_toml(Path(rep["run"]) / CONFIG)
-        base = cfg.protocol()
-        sampling = get_preset(base, **(overrides or {})).sim.object_sampling()
-        pool = split_objects(cfg, rep["split"], sampling=sampling)
+        preset = get_preset(cfg.protocol(), **(overrides or {}))
+        pool = split_objects(cfg, rep["split"], sampling=preset.sim.object_sampling())
     else:
         base = get_preset(rep.get("preset", "design") if isinstance(rep.get("preset"), str) else "design")
-        pool = load_dataset(rep["dataset"], sampling=get_preset(base, **(overrides or {})).sim.object_sampling()).objects
+        preset = get_preset(base, **(overrides or {}))
+        pool = load_dataset(rep["dataset"], sampling=preset.sim.object_sampling()).objects
     by_name = {o.name: o for o in pool}
     missing = [n for n in names if n not in by_name]
     if missing:
@@ -56,7 +56,6 @@ def report_inputs(rep: dict, fingers: str, overrides: dict | None = None, mujoco
     if mujoco_geometry:
         from wgripper.validate.mujoco_ref import as_simulated
         objs = [as_simulated(o) for o in objs]
-    preset = get_preset(base, **(overrides or {}))
     trials = int(rep["trials_per_object"])
     if fingers == "designed":
         if "run" not in rep:

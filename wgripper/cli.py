@@ -178,12 +178,13 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     preset = get_preset(preset_name, **overrides)
     names = list(BUILTIN) if args.dataset == "all" else [n for n in args.dataset.split(",") if n]
     sets = []
+    sampling = preset.sim.object_sampling()
     for name in names:  # every dataset is loaded and checked before any simulation
         if cfg is not None and name == cfg.dataset:  # the run's own objects, at the run's scale and mass
             objs = load_objects(name, units=cfg.units, mass=cfg.mass, density=cfg.density, count=args.count,
-                                sampling=preset.sim.object_sampling())
+                                sampling=sampling)
         else:
-            objs = load_dataset(name, count=args.count, sampling=preset.sim.object_sampling())
+            objs = load_dataset(name, count=args.count, sampling=sampling)
         if args.split == "test" and len(objs) < SMALL_FOLDER:  # none held out: new poses of the same parts
             log.info("%s: %d objects, none held out; evaluating %s", name, len(objs), HELD_OUT_SAME_PARTS)
             objs = objs.subset("all")

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from ..config import SimConfig
+
 log = logging.getLogger(__name__)
 
 
@@ -33,12 +35,12 @@ MAX_POSES = 8
 
 SHARP_EDGE_ANGLE = np.radians(30.0)
 """Edges whose faces meet at more than this angle are sharp features: sampled along their length."""
-EDGE_SAMPLE_SPACING = 0.005
-"""Spacing of samples along sharp edges [m]."""
-MAX_FEATURE_POINTS = 96
-"""Cap on sharp-edge samples per object (their spacing widens to fit)."""
-MAX_HULL_POINTS = 32
-"""Cap on hull-vertex samples per object."""
+EDGE_SAMPLE_SPACING = SimConfig.edge_sample_spacing
+"""Spacing of samples along sharp edges [m] (``SimConfig``'s default)."""
+MAX_FEATURE_POINTS = SimConfig.edge_sample_cap
+"""Cap on sharp-edge samples per object (their spacing widens to fit; ``SimConfig``'s default)."""
+MAX_HULL_POINTS = SimConfig.hull_sample_cap
+"""Cap on hull-vertex samples per object (``SimConfig``'s default)."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class ContactSampling:
     exist so that such convergence checks need no patch.
     """
 
-    surface_points: int = 128
+    surface_points: int = SimConfig.surface_points
     """Even samples over the faces (they meet the floor and the palm; the fingers meet faces through their
     own surface samples)."""
     edge_spacing: float = EDGE_SAMPLE_SPACING
@@ -229,8 +231,6 @@ def prepare(
     )
 
 
-
-
 def surface_samples(mesh: trimesh.Trimesh, sampling: ContactSampling, seed: int
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact samples of a mesh: (points [P, 3] m, normals [P, 3], area weights [P] per cm^2).
@@ -263,6 +263,8 @@ def _sharp_edge_samples(mesh: trimesh.Trimesh, spacing: float = EDGE_SAMPLE_SPAC
                         cap: int = MAX_FEATURE_POINTS) -> np.ndarray:
     """Points along the mesh's sharp edges [m], shape [E, 3]: every ``spacing`` [m] evenly over their total
     length, at most ``cap`` of them (none for cap 0)."""
+    if cap <= 0:
+        return np.zeros((0, 3))
     try:
         angles = np.asarray(mesh.face_adjacency_angles)
         edges = np.asarray(mesh.face_adjacency_edges)[angles > SHARP_EDGE_ANGLE]
@@ -273,8 +275,6 @@ def _sharp_edge_samples(mesh: trimesh.Trimesh, spacing: float = EDGE_SAMPLE_SPAC
     a, b = mesh.vertices[edges[:, 0]], mesh.vertices[edges[:, 1]]
     length = np.linalg.norm(b - a, axis=1)
     total = float(length.sum())
-    if cap <= 0:
-        return np.zeros((0, 3))
     n = int(min(cap, max(1, total // spacing)))
     # n points at equal arc length over the concatenated edges, each at the middle of its interval.
     s = (np.arange(n) + 0.5) * total / n

@@ -10,17 +10,18 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from ..config import SimConfig
 from ..gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, OPEN_GAP, field
 from ..objects.mesh import PreparedObject
 
-FINGER_SAMPLE_SPACING = 0.004
+FINGER_SAMPLE_SPACING = SimConfig.finger_sample_spacing
 """Spacing of the finger-surface samples on the inner face, tip and sides [m]."""
 BACK_SAMPLE_SPACING = 0.005
 """Spacing of the samples on the finger's back [m] (it only meets objects that reach around it)."""
-SDF_CELLS = 80
+SDF_CELLS = SimConfig.sdf_cells
 """Cells of an object's distance grid along its largest extent (spacing clamped to SDF_SPACING). Contact v3.5:
 80 cells, 0.75-1.5 mm (v3.3: 40, 1.5-3 mm, coarse against contacts 0.3-0.5 mm deep on a bottle's shoulder)."""
-SDF_SPACING = (0.00075, 0.0015)
+SDF_SPACING = SimConfig.sdf_spacing
 """Smallest and largest spacing of an object's distance grid [m]."""
 SDF_EXACT_BAND = 2
 """Coarse cells (twice the grid's spacing) from the surface within which a distance grid is queried from the
