@@ -10,7 +10,7 @@ current code, in MuJoCo at the reference's settings, and in MuJoCo under every v
 KEY=VALUE of ``mujoco_ref.run_mujoco_trials``' ``dt``, ``impratio``, ``noslip_iterations`` (MuJoCo's
 post-solve that removes its soft friction's slip) and ``field_tolerance`` (how closely the finger pieces
 follow the design). Prints JSON per fingers: each replay's grasp and shake rate, its per-trial agreement
-with the reference's settings, and how far the grasped objects slid down in the hand over the shake
+with the reference's settings and with wgripper, and how far the grasped objects slid down in the hand over the shake
 (median, from the grasp test at t = 2.0 s to the end [mm]).
 """
 
@@ -69,9 +69,9 @@ def replay(rep: dict, fingers: str, objects: list[str] | None, variants: list[di
         row = {"settings": v or "reference", "grasp": float(r.grasp.mean()), "shake": float(r.shake.mean()),
                "sink_mm": _sink_mm(t["time"], t["body_q"][..., :3] - t["hand"], r.grasp),
                "unstable_trials": int(r.unstable.sum())}
+        row["agreement_with_wgripper"] = _agree((r.grasp, r.shake), (ours.grasp[0], ours.shake[0]))
         if ref is None:
             ref = r
-            row["agreement_with_wgripper"] = _agree((r.grasp, r.shake), (ours.grasp[0], ours.shake[0]))
         else:
             row["agreement_with_reference"] = _agree((r.grasp, r.shake), (ref.grasp, ref.shake))
         rows.append(row)
