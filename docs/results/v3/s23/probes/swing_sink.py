@@ -3,6 +3,8 @@ settings and, with noslip iterations, its friction made hard): every 20 ms the o
 axis since t = 2.0 [deg] and its drop in the hand since then [mm].
 
     python docs/results/v3/s23/probes/swing_sink.py REPORT OBJECT flat|designed TRIAL [field=value ...]
+
+(NOMJ=1 in the environment: wgripper alone.)
 """
 import sys
 from pathlib import Path
@@ -13,11 +15,14 @@ from scipy.spatial.transform import Rotation
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "s21" / "probes"))
 from report_setup import report_trials  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).parent))
+from loaded_sim import number  # noqa: E402
+
 from wgripper.sim.trials import run_trials  # noqa: E402
 from wgripper.validate.mujoco_ref import run_mujoco_trials  # noqa: E402
 
 name, fingers, k = sys.argv[2], sys.argv[3], int(sys.argv[4])
-over = {a.split("=")[0]: float(a.split("=")[1]) for a in sys.argv[5:]}
+over = {a.split("=")[0]: number(a.split("=")[1]) for a in sys.argv[5:]}
 rep, objs, preset, trials, u, space, sc = report_trials(sys.argv[1], name, fingers, over)
 r = run_trials(u, objs, trials, float(rep["difficulty"]), preset, scenario=sc, design_space=space, record_every=10)
 control = space.to_control(np.atleast_2d(u))[0]
