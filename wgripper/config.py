@@ -41,6 +41,11 @@ def _check_range(name: str, value: float, lo: float, hi: float) -> None:
         raise ValueError(f"{name} must be in [{lo}, {hi}], got {value!r}")
 
 
+def _check_int(name: str, value: int, lo: int, hi: int) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
+        raise ValueError(f"{name} must be an int in [{lo}, {hi}], got {value!r}")
+
+
 @dataclass(frozen=True)
 class TrialConfig:
     """The physical set-up of one grasp trial (PROTOCOL.md, sections Gripper, Objects, One trial)."""
@@ -218,14 +223,12 @@ class SimConfig:
         _check_range("hardening_depth", self.hardening_depth, 0.0, 1.0)
         _check_range("hardening_ratio", self.hardening_ratio, 1.0, 1000.0)
         _check_range("finger_inertia_scale", self.finger_inertia_scale, 0.1, 100.0)
-        for name, lo, hi in (("surface_points", 16, 4096), ("edge_sample_cap", 0, 16384), ("hull_sample_cap", 0, 16384)):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
-                raise ValueError(f"{name} must be an int in [{lo}, {hi}], got {value!r}")
+        _check_int("surface_points", self.surface_points, 16, 4096)
+        _check_int("edge_sample_cap", self.edge_sample_cap, 0, 16384)
+        _check_int("hull_sample_cap", self.hull_sample_cap, 0, 16384)
         _check_range("edge_sample_spacing", self.edge_sample_spacing, 2.0e-4, 0.05)
         _check_range("finger_sample_spacing", self.finger_sample_spacing, 1.0e-3, 0.01)
-        if not isinstance(self.sdf_cells, int) or isinstance(self.sdf_cells, bool) or not 8 <= self.sdf_cells <= 1024:
-            raise ValueError(f"sdf_cells must be an int in [8, 1024], got {self.sdf_cells!r}")
+        _check_int("sdf_cells", self.sdf_cells, 8, 1024)
         if (not isinstance(self.sdf_spacing, (tuple, list)) or len(self.sdf_spacing) != 2
                 or not all(isinstance(x, (int, float)) and 5.0e-5 <= x <= 0.01 for x in self.sdf_spacing)
                 or self.sdf_spacing[0] > self.sdf_spacing[1]):

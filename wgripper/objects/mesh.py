@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..config import SimConfig
+from ..config import SimConfig, _check_int, _check_range
 
 log = logging.getLogger(__name__)
 
@@ -63,15 +63,11 @@ class ContactSampling:
     hull_cap: int = MAX_HULL_POINTS
     """Most hull-vertex samples an object carries (a random subset past it)."""
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.surface_points, int) or not 16 <= self.surface_points <= 4096:
-            raise ValueError(f"surface_points must be an int in [16, 4096], got {self.surface_points!r}")
-        if not isinstance(self.edge_spacing, (int, float)) or not 2.0e-4 <= self.edge_spacing <= 0.05:
-            raise ValueError(f"edge_spacing must be in [0.0002, 0.05] m, got {self.edge_spacing!r}")
-        for name in ("edge_cap", "hull_cap"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or not 0 <= v <= 16384:
-                raise ValueError(f"{name} must be an int in [0, 16384], got {v!r}")
+    def __post_init__(self) -> None:  # the bounds of SimConfig's fields of the same meaning
+        _check_int("surface_points", self.surface_points, 16, 4096)
+        _check_range("edge_spacing", self.edge_spacing, 2.0e-4, 0.05)
+        _check_int("edge_cap", self.edge_cap, 0, 16384)
+        _check_int("hull_cap", self.hull_cap, 0, 16384)
 
     def key(self) -> str:
         """This sampling in a prepared-object cache key: 'n<surface_points>' alone for the default edges and

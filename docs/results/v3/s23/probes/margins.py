@@ -7,6 +7,7 @@ trials whose shake labels differ how far each engine's move lies from 40 mm.
 
     python docs/results/v3/s23/probes/margins.py REPORT.json [...] [--out FILE.jsonl]
 """
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -31,13 +32,13 @@ def moves(traj, body, hand) -> np.ndarray:
     return np.linalg.norm(rel[i3] - rel[i2], axis=-1) * 1e3
 
 
-args = [a for a in sys.argv[1:] if not a.startswith("--out")]
-out = sys.argv[sys.argv.index("--out") + 1] if "--out" in sys.argv else None
-if out:
-    args = [a for a in args if a != out]
+ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+ap.add_argument("reports", nargs="+", type=Path)
+ap.add_argument("--out", type=Path, help="also write every trial's labels and moves as JSON lines")
+a = ap.parse_args()
 quiet_warp()
 rows = []
-for path in args:
+for path in a.reports:
     rep = json.loads(Path(path).read_text())
     for fingers in ("flat", "designed"):
         objs, preset, trials, sc, u, space = report_inputs(rep, fingers)
@@ -55,8 +56,8 @@ for path in args:
                              "shake": [bool(wg.shake[0, o, k]), bool(np.asarray(mj.shake)[o, k])],
                              "move_mm": [round(float(m_wg[o, k]), 2), round(float(m_mj[o, k]), 2)]})
         print(f"{path} {fingers} done", file=sys.stderr)
-if out:
-    Path(out).write_text("".join(json.dumps(r) + "\n" for r in rows))
+if a.out:
+    a.out.write_text("".join(json.dumps(r) + "\n" for r in rows))
 both = [r for r in rows if all(r["grasp"])]
 apart = [r for r in both if r["shake"][0] != r["shake"][1]]
 mv = np.array([r["move_mm"] for r in both])

@@ -3,7 +3,7 @@ report in MuJoCo at 0.25 ms (one trial a model), at its reference settings and u
 2.0-2.5 s, every 10 ms, the object-finger contacts' normal force per finger (the actuators push 15 N), as the
 median and the 90th percentile over the samples and trials, and the shake labels.
 
-    python docs/results/v3/s23/probes/mj_squeeze.py REPORT OBJECT flat|designed [VARIANT ...]   (VARIANT: noslip_iterations=10)
+    python docs/results/v3/s23/probes/mj_squeeze.py REPORT OBJECT flat|designed [VARIANT ...]   (VARIANT: a comma list of KEY=VALUE, mujoco_ref.SOLVER_VARIANT_KEYS but dt)
 """
 import sys
 from pathlib import Path
@@ -20,8 +20,7 @@ name, fingers = sys.argv[2], sys.argv[3]
 rep, objs, preset, trials, u, space, sc = report_trials(sys.argv[1], name, fingers, None)
 dt = 0.00025
 orig = mujoco.mj_step
-for spec in [""] + sys.argv[4:]:
-    kw = {k: int(v) for k, v in (a.split("=") for a in spec.split(",") if a)}
+for kw in [{}] + M.parse_solver_variants(";".join(sys.argv[4:])):  # the reference's settings first
     forces = []
     count = {"i": 0}
 
