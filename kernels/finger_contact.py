@@ -23,6 +23,14 @@ the hand's 500 N, met a nearer sideways face and slid down past the box, where M
 (designed fingers grew such proud tips and won in wgripper alone). Past ``SimConfig.hardening_depth`` a
 sample's spring stiffens (``hardening_ratio``), so such a landing holds within a few mm.
 
+**Crossing edges** (``SimConfig.edge_crossings``, session 24's candidate). Where one of the finger's convex
+edges (the fingertip's or a side's, along the inner face) crosses one of the object's convex sharp edges, the
+surface samples see at most the two faces on either side of the object's edge, each pushed along its own normal,
+and between two samples nothing (an adversarial part pinched at the fingertip was held with no wedge at all,
+where MuJoCo's rigid edge-edge contact squeezes it out of the hand). With the option on, the finger's edge
+sample nearest the crossing is pushed along the two edges' common normal, their cross product, at the crossing,
+by the two lines' separation (``edge_crossing``), wherever the crossing lies between the samples.
+
 **Torsion at the patch's radius.** A pair's torsional lever is torsion_length plus the rms radius of its
 contact patch about the patch's centre (``patch_lever``, ``SimConfig.patch_torsion``), measured in the
 first pass from the pair's moments: rigid engines resolve a face-on-face patch into its corners, whose
@@ -73,7 +81,7 @@ from wgripper.gripper.design import (
 )
 
 from .finger_field import lookup_finger_field
-from .object_sdf import sdf_covers, sdf_lookup, sdf_value
+from .object_sdf import BAND, sdf_covers, sdf_lookup, sdf_value
 
 PAD_HALF_WIDTH = wp.constant(FINGER_WIDTH * 0.5)
 PAD_HALF_HEIGHT = wp.constant(FINGER_HEIGHT * 0.5)
@@ -794,6 +802,124 @@ def finger_sample_depth(
     return depth, grad
 
 
+EDGE_CROSS_SIN = wp.constant(0.2588)
+"""sin 15 deg: a finger edge and an object edge closer to parallel than this meet along a line, which the
+surface samples carry; only edges that cross are met as a crossing (``edge_crossing``)."""
+EDGE_CROSS_DEPTH = wp.constant(3.0e-3)
+"""Deepest crossing [m] taken as one: deeper, an object edge has sunk into a finger face, which its feature
+samples and the finger's face samples carry."""
+EDGE_REACH = 5.5e-3
+"""Farthest [m] an object edge can lie from a finger edge sample it crosses: the stretch of finger edge the sample
+stands for (at most EDGE_CULL) plus the deepest crossing (EDGE_CROSS_DEPTH); ``geometry.edge_mask`` marks the
+cells within it of a convex edge."""
+EDGE_CHUNK = 8
+"""Object edges in one culling chunk (``geometry.object_edges`` sorts them so a chunk is compact)."""
+EDGE_CHUNK_SIZE = wp.constant(EDGE_CHUNK)
+EDGE_CULL = wp.constant(2.5e-3)
+"""Farthest [m] an edge sample stands from the crossing it carries (half the sample spacing, capped at this by
+``TrialSimulator.place_finger_samples``), and so from the object: the culling margin of edge samples."""
+
+
+@wp.func
+def within_cone(n: wp.vec3, m1: wp.vec3, m2: wp.vec3, axis: wp.vec3):
+    """Whether unit n lies in the wedge of outward normals between unit m1 and m2 (all three normal to axis, the
+    edge's direction), with a slack of about 1 degree."""
+    s12 = wp.dot(wp.cross(m1, m2), axis)
+    s1 = wp.dot(wp.cross(m1, n), axis)
+    s2 = wp.dot(wp.cross(n, m2), axis)
+    if s12 < 0.0:
+        s1 = -s1
+        s2 = -s2
+    return s1 >= -0.02 and s2 >= -0.02 and wp.dot(n, m1 + m2) > 0.0
+
+
+@wp.func
+def crossing_depth(q: wp.vec3, t: wp.vec3, m1: wp.vec3, m2: wp.vec3, s_lo: float, s_hi: float, a: wp.vec3,
+                   b: wp.vec3, n1: wp.vec3, n2: wp.vec3):
+    """(depth [m], s [m], the object's outward normal) where the finger edge line q + s t (s in [s_lo, s_hi];
+    its faces' outward normals m1, m2) crosses the object edge a-b (its faces' normals n1, n2), all in the
+    object frame; depth <= 0: they do not cross into each other.
+
+    The normal of two crossing edges is along their cross product (closest points of the two lines), as
+    rigid engines find it: an object edge on a finger's edge is pushed along neither face's normal. It is a
+    crossing only where that normal lies in both edges' wedges of face normals (else one edge meets the
+    other's face, which the samples carry) and the two are at most ``EDGE_CROSS_DEPTH`` into each other."""
+    e = b - a
+    length = wp.length(e)
+    no = float(0.0)
+    if length < 1.0e-6:
+        return no, no, wp.vec3(0.0)
+    eh = e / length
+    c = wp.cross(t, eh)
+    sc = wp.length(c)
+    if sc < EDGE_CROSS_SIN:
+        return no, no, wp.vec3(0.0)
+    w0 = q - a
+    bb = wp.dot(t, eh)
+    dd = wp.dot(t, w0)
+    ee = wp.dot(eh, w0)
+    den = 1.0 - bb * bb
+    s = (bb * ee - dd) / den
+    u = (ee - bb * dd) / den
+    if s < s_lo or s > s_hi or u < 0.0 or u > length:
+        return no, no, wp.vec3(0.0)
+    n = c / sc
+    if wp.dot(n, n1 + n2) < 0.0:
+        n = -n
+    depth = wp.dot(a + u * eh - (q + s * t), n)
+    if depth <= 0.0 or depth > EDGE_CROSS_DEPTH:
+        return no, no, wp.vec3(0.0)
+    if not within_cone(n, n1, n2, eh) or not within_cone(-n, m1, m2, t):
+        return no, no, wp.vec3(0.0)
+    return depth, s, n
+
+
+@wp.func
+def finger_edge_frame(X: wp.transform, finger: int, t_f: wp.vec3, m1_f: wp.vec3, m2_f: wp.vec3):
+    """A finger edge's tangent and its two faces' outward normals, from the finger frame
+    (``finger_surface.place_finger_edges``) to the object frame of pose X."""
+    sign = 1.0
+    if finger == 1:
+        sign = -1.0
+    X_inv = wp.transform_inverse(X)
+    t = wp.transform_vector(X_inv, wp.vec3(sign * t_f[0], t_f[1], t_f[2]))
+    m1 = wp.transform_vector(X_inv, wp.vec3(sign * m1_f[0], m1_f[1], m1_f[2]))
+    m2 = wp.transform_vector(X_inv, wp.vec3(sign * m2_f[0], m2_f[1], m2_f[2]))
+    return t, m1, m2
+
+
+@wp.func
+def edge_crossing(
+    X: wp.transform,
+    q: wp.vec3,
+    finger: int,
+    design: int,
+    i: int,
+    j: int,
+    finger_edge_t: wp.array3d[wp.vec3],
+    finger_edge_m1: wp.array3d[wp.vec3],
+    finger_edge_m2: wp.array3d[wp.vec3],
+    finger_edge_range: wp.array3d[wp.vec2],
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+):
+    """(depth [m], push direction (world), contact point (world)) of finger edge sample i at world point q
+    crossing the object's edge j (``find_edge_crossings``' pick, -1: none, then depth 0 and the point q).
+    Differentiable in q, and so in the design."""
+    if j < 0:
+        return float(0.0), wp.vec3(0.0), q
+    t, m1, m2 = finger_edge_frame(X, finger, finger_edge_t[design, finger, i], finger_edge_m1[design, finger, i],
+                                  finger_edge_m2[design, finger, i])
+    s_range = finger_edge_range[design, finger, i]
+    q_o = wp.transform_point(wp.transform_inverse(X), q)
+    d, s, n = crossing_depth(q_o, t, m1, m2, s_range[0], s_range[1], edge_a[j], edge_b[j], edge_n1[j], edge_n2[j])
+    if d <= 0.0:
+        return float(0.0), wp.vec3(0.0), q
+    return d, -wp.transform_vector(X, n), wp.transform_point(X, q_o + s * t)
+
+
 @wp.func
 def object_distance_bound(
     c_obj: wp.vec3,
@@ -810,6 +936,131 @@ def object_distance_bound(
     if sdf_covers(origin, spacing, dims, c_obj):
         return True, sdf_value(sdf, start, origin, spacing, dims, c_obj)
     return False, box_gap(c_obj, box_lo, box_hi)
+
+
+@wp.func
+def crossing_candidate(q_o: wp.vec3, phi: float, origin: wp.vec3, spacing: float, dims: wp.vec3i,
+                       mask_origin: wp.vec4, mask_dims: wp.vec3i, mask_start: int, edge_mask: wp.array[int]):
+    """Whether a finger edge sample at object-frame point q_o may carry a crossing: near the object (within
+    EDGE_CULL by its grid's distance phi [m], ``BAND`` off the grid, where the distance to the object's box
+    stands in) and in a cell of the object's edge mask (``geometry.edge_mask``: within reach of a convex edge)."""
+    g = (q_o - wp.vec3(mask_origin[0], mask_origin[1], mask_origin[2])) / mask_origin[3]
+    if g[0] < 0.0 or g[1] < 0.0 or g[2] < 0.0:
+        return False
+    i = int(g[0])
+    j = int(g[1])
+    k = int(g[2])
+    if i >= mask_dims[0] or j >= mask_dims[1] or k >= mask_dims[2]:
+        return False
+    if edge_mask[mask_start + (i * mask_dims[1] + j) * mask_dims[2] + k] == 0:
+        return False
+    if phi < BAND:
+        return phi < EDGE_CULL
+    box_lo = origin + wp.vec3(2.0 * spacing)
+    box_hi = origin + spacing * wp.vec3(float(dims[0] - 3), float(dims[1] - 3), float(dims[2] - 3))
+    return box_gap(q_o, box_lo, box_hi) < EDGE_CULL
+
+
+@wp.func
+def find_crossing(
+    X: wp.transform,
+    q: wp.vec3,
+    finger: int,
+    t_f: wp.vec3,
+    m1_f: wp.vec3,
+    m2_f: wp.vec3,
+    s_range: wp.vec2,
+    start: int,
+    count: int,
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+    edge_chunk_center: wp.array[wp.vec3],
+    edge_chunk_radius: wp.array[float],
+):
+    """The search of the edge-crossing contact: which of the object's convex edges (start, count) the finger
+    edge sample at world point q crosses deepest (``crossing_depth``), -1 none. It only picks an index; the
+    contact kernels then evaluate that edge differentiably (``edge_crossing``): the loop, which carries its best
+    candidate, has no exact adjoint in Warp, so the taped path runs it in a kernel of its own
+    (``find_edge_crossings``) and the fast path inline."""
+    best = int(-1)
+    if count == 0 or wp.length_sq(t_f) < 0.5:
+        return best
+    t, m1, m2 = finger_edge_frame(X, finger, t_f, m1_f, m2_f)
+    q_o = wp.transform_point(wp.transform_inverse(X), q)
+    reach = wp.max(-s_range[0], s_range[1]) + EDGE_CROSS_DEPTH
+    best_depth = float(0.0)
+    # The edges come in spatially compact chunks of EDGE_CHUNK (``geometry.object_edges``), each culled by its
+    # bounding sphere first.
+    for c in range(start / EDGE_CHUNK_SIZE, (start + count + EDGE_CHUNK_SIZE - 1) / EDGE_CHUNK_SIZE):
+        if wp.length(q_o - edge_chunk_center[c]) <= edge_chunk_radius[c] + reach:
+            for j in range(c * EDGE_CHUNK_SIZE, wp.min(c * EDGE_CHUNK_SIZE + EDGE_CHUNK_SIZE, start + count)):
+                a = edge_a[j]
+                b = edge_b[j]
+                d, s, n = crossing_depth(q_o, t, m1, m2, s_range[0], s_range[1], a, b, edge_n1[j], edge_n2[j])
+                if d > best_depth:
+                    best_depth = d
+                    best = j
+    return best
+
+
+@wp.kernel
+def find_edge_crossings(
+    # In:
+    body_q: wp.array[wp.transform],
+    world_object: wp.array[int],
+    world_design: wp.array[int],
+    object_sdf_start: wp.array[int],
+    object_sdf_origin: wp.array[wp.vec3],
+    object_sdf_spacing: wp.array[float],
+    object_sdf_dims: wp.array[wp.vec3i],
+    sdf: wp.array[float],
+    finger_sample: wp.array3d[wp.vec3],
+    finger_edge_t: wp.array3d[wp.vec3],
+    finger_edge_m1: wp.array3d[wp.vec3],
+    finger_edge_m2: wp.array3d[wp.vec3],
+    finger_edge_range: wp.array3d[wp.vec2],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+    edge_chunk_center: wp.array[wp.vec3],
+    edge_chunk_radius: wp.array[float],
+    edge_mask_origin: wp.array[wp.vec4],
+    edge_mask_dims: wp.array[wp.vec3i],
+    edge_mask_start: wp.array[int],
+    edge_mask: wp.array[int],
+    finger_edge_kind: wp.array[int],
+    hand_pos: wp.array[wp.vec3],
+    finger_slide: wp.array[float],
+    edge_samples: wp.array[int],
+    # Out:
+    crossing_out: wp.array3d[int],
+):
+    """``find_crossing`` of every finger edge sample, for the taped contact kernels; dim (world_count, 2,
+    len(edge_samples)), edge_samples: the finger samples on an edge (the others stay -1). The fast kernel
+    ``eval_finger_samples`` searches inline, over the samples its culling keeps: the same picks."""
+    world, finger, k = wp.tid()
+    i = edge_samples[k]
+    crossing_out[world, finger, i] = -1
+    obj = world_object[world]
+    design = world_design[world]
+    X = body_q[world]
+    q = finger_sample_world(finger_sample[design, finger, i], finger, hand_pos[world], finger_slide[world])
+    q_o = wp.transform_point(wp.transform_inverse(X), q)
+    origin = object_sdf_origin[obj]
+    spacing = object_sdf_spacing[obj]
+    dims = object_sdf_dims[obj]
+    if object_edge_count[obj] > 0 and crossing_candidate(
+            q_o, sdf_value(sdf, object_sdf_start[obj], origin, spacing, dims, q_o), origin, spacing, dims,
+            edge_mask_origin[obj], edge_mask_dims[obj], edge_mask_start[obj], edge_mask):
+        crossing_out[world, finger, i] = find_crossing(
+            X, q, finger, finger_edge_t[design, finger, i], finger_edge_m1[design, finger, i],
+            finger_edge_m2[design, finger, i], finger_edge_range[design, finger, i], object_edge_start[obj],
+            object_edge_count[obj], edge_a, edge_b, edge_n1, edge_n2, edge_chunk_center, edge_chunk_radius)
 
 
 @wp.kernel
@@ -832,10 +1083,29 @@ def eval_finger_samples(
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
     finger_normal: wp.array3d[wp.vec3],
+    finger_edge_t: wp.array3d[wp.vec3],
+    finger_edge_m1: wp.array3d[wp.vec3],
+    finger_edge_m2: wp.array3d[wp.vec3],
+    finger_edge_range: wp.array3d[wp.vec2],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+    edge_chunk_center: wp.array[wp.vec3],
+    edge_chunk_radius: wp.array[float],
+    edge_mask_origin: wp.array[wp.vec4],
+    edge_mask_dims: wp.array[wp.vec3i],
+    edge_mask_start: wp.array[int],
+    edge_mask: wp.array[int],
+    finger_edge_kind: wp.array[int],
     finger_chunk_center: wp.array3d[wp.vec3],
     finger_chunk_radius: wp.array3d[float],
     finger_group_center: wp.array3d[wp.vec3],
     finger_group_radius: wp.array3d[float],
+    tile_edge: wp.array[int],
+    group_edge: wp.array[int],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
@@ -856,6 +1126,7 @@ def eval_finger_samples(
     contact_index: wp.array3d[int],
     contact_depth: wp.array3d[float],
     contact_normal: wp.array3d[wp.vec3],
+    contact_point: wp.array3d[wp.vec3],
     # Out:
     stick_out: wp.array3d[wp.vec3],
     twist_out: wp.array3d[float],
@@ -889,10 +1160,17 @@ def eval_finger_samples(
         tile (``FINGER_TILE`` samples) in the finger frame, shape [design_count, 2, tiles];
         finger_group_center / radius: the same for each group of ``FINGER_GROUP`` tiles.
     finger_normal: each sample's outward face normal in the finger frame, the same shape.
+    finger_edge_t / m1 / m2 / range: the finger edge through each edge sample (``finger_surface.
+        place_finger_edges``); object_edge_start / count, edge_a / b / n1 / n2, edge_chunk_center / radius and
+        edge_mask_*: every object's convex edges in chunks and the cells near them (``geometry.edge_chunks``,
+        ``geometry.edge_mask``; counts zero with ``SimConfig.edge_crossings`` off); finger_edge_kind: each
+        template sample's edge (``finger_surface.EDGE_*``); tile_edge / group_edge: whether a tile / group holds
+        an edge sample (only they are culled with the crossings' margin).
     stick, twist, stamp: per (world, finger, sample), shape [world_count, 2, S]; entry_n / entry_p: where
         a sample inside the object entered it (``finger_push``), the same shape; contact_index,
-        contact_depth and contact_normal (scratch, the same shape): loop 1's list of samples inside the
-        object with the depth [m] and (world) direction ``finger_push`` pushes them along.
+        contact_depth, contact_normal and contact_point (scratch, the same shape): loop 1's list of samples
+        in contact with the depth [m], the (world) direction they push the object along (``finger_push``, or a
+        crossing's common normal, ``edge_crossing``) and the (world) point where they push it.
     Other arrays as in ``eval_object_samples``.
     """
     world, finger = wp.tid()
@@ -909,6 +1187,11 @@ def eval_finger_samples(
     step = world_step[world]
     com = wp.transform_get_translation(X)
     X_inv = wp.transform_inverse(X)
+    # An edge sample crosses an object edge within EDGE_CULL of where it stands: its tiles are kept that
+    # much farther out.
+    margin = float(0.0)
+    if object_edge_count[obj] > 0:
+        margin = EDGE_CULL
 
     # The object lies inside the grid less its two-cell pad (``geometry.object_sdf``): a chunk whose
     # centre is off the grid is culled by its distance to that box.
@@ -926,26 +1209,61 @@ def eval_finger_samples(
     for group in range(count / (TILE * GROUP)):
         g_world = finger_sample_world(finger_group_center[design, finger, group], finger, hand, slide)
         g_radius = finger_group_radius[design, finger, group]
-        if wp.length(g_world - com) < r_obj + g_radius:
+        g_margin = margin * float(group_edge[group])  # only groups and tiles with edge samples get the margin
+        if wp.length(g_world - com) < r_obj + g_radius + g_margin:
             g_covered, d_g = object_distance_bound(wp.transform_point(X_inv, g_world), sdf, start, origin,
                                                    spacing, dims, box_lo, box_hi)
-            if d_g < g_radius:
+            if d_g < g_radius + g_margin:
                 for tile in range(group * GROUP, group * GROUP + GROUP):
                     first = tile * TILE
                     if finger_weight[design, finger, first] > 0.0:
                         t_world = finger_sample_world(finger_chunk_center[design, finger, tile], finger, hand, slide)
                         t_radius = finger_chunk_radius[design, finger, tile]
+                        t_margin = margin * float(tile_edge[tile])
                         # The group's grid distance bounds the tile's before its own lookup.
-                        if not g_covered or d_g - wp.length(t_world - g_world) < t_radius:
+                        if not g_covered or d_g - wp.length(t_world - g_world) < t_radius + t_margin:
                             t_covered, d_t = object_distance_bound(wp.transform_point(X_inv, t_world), sdf, start,
                                                                    origin, spacing, dims, box_lo, box_hi)
-                            if d_t < t_radius:
+                            # Kept for the margin alone, the tile is clear of the object: only its edge samples
+                            # can touch it (by a crossing).
+                            edges_only = d_t >= t_radius
+                            if d_t < t_radius + t_margin:
                                 for i in range(first, first + TILE):
                                     a_i = finger_weight[design, finger, i]
-                                    if a_i > 0.0:
+                                    if a_i > 0.0 and (not edges_only or finger_edge_kind[i] != 0):
                                         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-                                        d, grad = finger_sample_depth(X_inv, q, sdf, start, origin, spacing, dims)
-                                        if d > 0.0:
+                                        q_o = wp.transform_point(X_inv, q)
+                                        phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, q_o)
+                                        d = float(0.0)
+                                        if phi < 0.0 and wp.length_sq(grad) > 1.0e-12:
+                                            d = -phi  # finger_sample_depth's depth
+                                        j_e = int(-1)
+                                        if margin > 0.0 and finger_edge_kind[i] != 0 and crossing_candidate(
+                                                q_o, phi, origin, spacing, dims, edge_mask_origin[obj],
+                                                edge_mask_dims[obj], edge_mask_start[obj], edge_mask):
+                                            j_e = find_crossing(
+                                                X, q, finger, finger_edge_t[design, finger, i],
+                                                finger_edge_m1[design, finger, i], finger_edge_m2[design, finger, i],
+                                                finger_edge_range[design, finger, i], object_edge_start[obj],
+                                                object_edge_count[obj], edge_a, edge_b, edge_n1, edge_n2,
+                                                edge_chunk_center, edge_chunk_radius)
+                                        d_e, n_e, p_e = edge_crossing(
+                                            X, q, finger, design, i, j_e, finger_edge_t, finger_edge_m1,
+                                            finger_edge_m2, finger_edge_range, edge_a, edge_b, edge_n1, edge_n2)
+                                        if d_e > 0.0:
+                                            # Two crossing edges: pushed along their common normal, at the
+                                            # crossing (``edge_crossing``); no entry kept.
+                                            entry_n_out[world, finger, i] = wp.vec3(0.0)
+                                            entry_p_out[world, finger, i] = wp.vec3(0.0)
+                                            deepest = wp.max(deepest, d_e)
+                                            s_pair += d_e * a_i
+                                            patch += patch_moment(d_e * a_i, p_e - com)
+                                            contact_index[world, finger, m] = i
+                                            contact_depth[world, finger, m] = d_e
+                                            contact_normal[world, finger, m] = n_e
+                                            contact_point[world, finger, m] = p_e
+                                            m += 1
+                                        elif d > 0.0:
                                             depth, n, n0, p0 = finger_push(
                                                 X, q, d, grad, entry_n_in[world, finger, i],
                                                 entry_p_in[world, finger, i], stamp_in[world, finger, i] == step - 1,
@@ -961,6 +1279,7 @@ def eval_finger_samples(
                                             contact_index[world, finger, m] = i
                                             contact_depth[world, finger, m] = depth
                                             contact_normal[world, finger, m] = n
+                                            contact_point[world, finger, m] = q
                                             m += 1
     if m == 0:
         return
@@ -994,7 +1313,7 @@ def eval_finger_samples(
     normal_row = wp.spatial_vector()
     for c in range(m):
         i = contact_index[world, finger, c]
-        q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
+        q = contact_point[world, finger, c]
         depth = contact_depth[world, finger, c]
         n = contact_normal[world, finger, c]
         s_new = wp.vec3(0.0)
@@ -1255,6 +1574,24 @@ def tape_finger_depth(
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
     finger_normal: wp.array3d[wp.vec3],
+    finger_edge_t: wp.array3d[wp.vec3],
+    finger_edge_m1: wp.array3d[wp.vec3],
+    finger_edge_m2: wp.array3d[wp.vec3],
+    finger_edge_range: wp.array3d[wp.vec2],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+    edge_chunk_center: wp.array[wp.vec3],
+    edge_chunk_radius: wp.array[float],
+    edge_mask_origin: wp.array[wp.vec4],
+    edge_mask_dims: wp.array[wp.vec3i],
+    edge_mask_start: wp.array[int],
+    edge_mask: wp.array[int],
+    finger_edge_kind: wp.array[int],
+    crossing: wp.array3d[int],
     hand_pos: wp.array[wp.vec3],
     finger_slide: wp.array[float],
     world_step: wp.array[int],
@@ -1274,14 +1611,18 @@ def tape_finger_depth(
     q = finger_sample_world(finger_sample[design, finger, i], finger, hand_pos[world], finger_slide[world])
     depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
                                       object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
-    if depth > 0.0:
+    d_e, n_e, p = edge_crossing(X, q, finger, design, i, crossing[world, finger, i], finger_edge_t, finger_edge_m1,
+                                finger_edge_m2, finger_edge_range, edge_a, edge_b, edge_n1, edge_n2)
+    if d_e > 0.0:
+        depth = d_e
+    elif depth > 0.0:
         depth, n, n0, p0 = finger_push(X, q, depth, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
                                        stamp_in[world, finger, i] == world_step[world] - 1,
                                        finger_normal[design, finger, i], finger)
     if depth > 0.0:
         a_d = depth * finger_weight[design, finger, i]
         wp.atomic_add(finger_sum_out, world, finger, a_d)
-        wp.atomic_add(finger_patch_out, world, finger, patch_moment(a_d, q - wp.transform_get_translation(X)))
+        wp.atomic_add(finger_patch_out, world, finger, patch_moment(a_d, p - wp.transform_get_translation(X)))
 
 
 @wp.kernel
@@ -1303,6 +1644,24 @@ def tape_finger_forces(
     finger_sample: wp.array3d[wp.vec3],
     finger_weight: wp.array3d[float],
     finger_normal: wp.array3d[wp.vec3],
+    finger_edge_t: wp.array3d[wp.vec3],
+    finger_edge_m1: wp.array3d[wp.vec3],
+    finger_edge_m2: wp.array3d[wp.vec3],
+    finger_edge_range: wp.array3d[wp.vec2],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
+    edge_a: wp.array[wp.vec3],
+    edge_b: wp.array[wp.vec3],
+    edge_n1: wp.array[wp.vec3],
+    edge_n2: wp.array[wp.vec3],
+    edge_chunk_center: wp.array[wp.vec3],
+    edge_chunk_radius: wp.array[float],
+    edge_mask_origin: wp.array[wp.vec4],
+    edge_mask_dims: wp.array[wp.vec3i],
+    edge_mask_start: wp.array[int],
+    edge_mask: wp.array[int],
+    finger_edge_kind: wp.array[int],
+    crossing: wp.array3d[int],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
@@ -1358,7 +1717,14 @@ def tape_finger_forces(
     p0 = wp.vec3(0.0)
     d = depth
     n = wp.vec3(0.0)
-    if d > 0.0:
+    d_e, n_e, p = edge_crossing(X, q, finger, design, i, crossing[world, finger, i], finger_edge_t, finger_edge_m1,
+                                finger_edge_m2, finger_edge_range, edge_a, edge_b, edge_n1, edge_n2)
+    if d_e > 0.0:
+        d = d_e
+        depth = d_e
+        n = n_e
+        record_penetration(world, d, float(step) * dt, penetration_out, hold_penetration_out)
+    elif d > 0.0:
         depth, n, n0, p0 = finger_push(X, q, d, grad, entry_n_in[world, finger, i], entry_p_in[world, finger, i],
                                        stamp_in[world, finger, i] == step - 1, finger_normal[design, finger, i], finger)
         # The interpenetration, whichever way the sample is pushed.
@@ -1370,7 +1736,7 @@ def tape_finger_forces(
         com = wp.transform_get_translation(X)
         qd = body_qd[world]
         omega = wp.spatial_bottom(qd)
-        r = q - com
+        r = p - com
         v_finger = hand_vel[world] + wp.vec3(slide_sign * finger_slide_vel[world], 0.0, 0.0)
         v_rel = wp.spatial_top(qd) + wp.cross(omega, r) - v_finger
         weight = finger_weight[design, finger, i] * depth / (finger_sum[world, finger] + 1.0e-12)

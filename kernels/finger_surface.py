@@ -87,3 +87,54 @@ def place_finger_samples(
     sample_out[design, finger, i] = wp.vec3(a, v, w)
     normal_out[design, finger, i] = n
     weight_out[design, finger, i] = area * 1.0e4
+
+
+EDGE_NONE = 0
+EDGE_TIP = 1
+EDGE_SIDE = 2
+"""Edge kinds of a finger-surface sample (``geometry.finger_edge_kinds``): on none of the finger's convex edges
+that meet objects, on the edge where the inner face meets the fingertip, or where it meets a side."""
+
+
+@wp.kernel
+def place_finger_edges(
+    # In:
+    field_table: wp.array4d[wp.vec3],
+    template_edge: wp.array[int],
+    sample: wp.array3d[wp.vec3],
+    reach: float,
+    # Out:
+    tangent_out: wp.array3d[wp.vec3],
+    normal_in_out: wp.array3d[wp.vec3],
+    normal_edge_out: wp.array3d[wp.vec3],
+    range_out: wp.array3d[wp.vec2],
+):
+    """The finger edge through each edge sample (``place_finger_samples``' output ``sample``), in the finger
+    frame; dim (design_count, 2, sample_count).
+
+    tangent_out: the edge's unit tangent at the sample (zero for a sample on no edge: then nothing else is
+        written); normal_in_out / normal_edge_out: the outward unit normals of the two faces that meet there
+        (the inner face, and the fingertip or the side); range_out: the stretch (s_lo, s_hi) [m] of the edge line
+        q + s t the sample stands for, within ``reach`` [m] (half the sample spacing) and the finger's extent.
+    """
+    design, finger, i = wp.tid()
+    kind = template_edge[i]
+    if kind == EDGE_NONE:
+        return
+    q = sample[design, finger, i]
+    hf = lookup_finger_field(field_table, design, finger, q[1], q[2])
+    n_in = wp.normalize(wp.vec3(1.0, -hf[1], -hf[2]))
+    if kind == EDGE_TIP:
+        t = wp.normalize(wp.vec3(hf[1], 1.0, 0.0))
+        n_edge = wp.vec3(0.0, 0.0, -1.0)
+        lo = wp.max(-reach, (-HALF_W - q[1]) / t[1])
+        hi = wp.min(reach, (HALF_W - q[1]) / t[1])
+    else:
+        t = wp.normalize(wp.vec3(hf[2], 0.0, 1.0))
+        n_edge = wp.vec3(0.0, wp.sign(q[1]), 0.0)
+        lo = wp.max(-reach, (-HALF_H - q[2]) / t[2])
+        hi = wp.min(reach, (HALF_H - q[2]) / t[2])
+    tangent_out[design, finger, i] = t
+    normal_in_out[design, finger, i] = n_in
+    normal_edge_out[design, finger, i] = n_edge
+    range_out[design, finger, i] = wp.vec2(lo, hi)

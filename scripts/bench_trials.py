@@ -50,6 +50,14 @@ def _preset(args):
         over["grip_force"] = args.grip_force
     if args.dt is not None:
         over["dt"] = args.dt
+    for item in args.override:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--override {item!r} is not KEY=VALUE")
+        try:  # an integer field (edge_crossings, sdf_cells) takes an integer
+            over[key] = int(value) if value.lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            raise SystemExit(f"--override {key}: {value!r} is not a number") from None
     return get_preset(args.preset, **over)
 
 
@@ -211,6 +219,8 @@ def main(argv=None) -> int:
     p.add_argument("--difficulty", type=float, default=0.75, help="d for presets without per-trial d")
     p.add_argument("--grip-force", type=float, default=None)
     p.add_argument("--dt", type=float, default=None)
+    p.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
+                   help="a TrialConfig / SimConfig field of the preset, e.g. edge_crossings=0 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--device", default=None, help="Warp device, e.g. cpu or cuda:0")
     p.add_argument("--sweep", default=None, help="comma-separated world counts, each in a fresh process")
@@ -229,7 +239,7 @@ def main(argv=None) -> int:
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.machine()} {platform.processor() or ''} {mp.cpu_count()} cores".strip(),
         "device": args.device or "cpu",
-        "preset": args.preset, "dataset": args.dataset, "grip_force": args.grip_force,
+        "preset": args.preset, "dataset": args.dataset, "grip_force": args.grip_force, "overrides": args.override,
         "processes": args.processes, "repeat": args.repeat, "opt_level": args.opt_level,
     }
     if args.sweep:
@@ -241,6 +251,8 @@ def main(argv=None) -> int:
                 cmd += ["--device", args.device]
             if args.opt_level is not None:
                 cmd += ["--opt-level", str(args.opt_level)]
+            for item in args.override:
+                cmd += ["--override", item]
             out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
             r = json.loads(out)
             rows.append({k: r[k] for k in ("world_count", "trials_per_s", "trials_per_s_runs", "peak_rss_mb", "grasp", "shake")})

@@ -98,8 +98,8 @@ def main(argv=None) -> int:
         key, sep, value = item.partition("=")
         if not sep:
             p.error(f"override {item!r} is not KEY=VALUE")
-        try:
-            over[key] = float(value)
+        try:  # an integer field (sdf_cells, edge_crossings) takes an integer
+            over[key] = int(value) if value.lstrip("+-").isdigit() else float(value)
         except ValueError:
             p.error(f"override {key}: {value!r} is not a number")
     quiet_warp()

@@ -24,7 +24,8 @@ CONTACT_REVISION = "3.5"
 solid fingers with contacts that keep their entry face (session 7); 3.2 friction bounded by the implicitly
 resolved normal force, a floor that only pushes (session 15); 3.3 friction and torsion sharing one elliptic
 limit (session 16); 3.5 object distance grids twice as fine, 0.75-1.5 mm (session 20; "3.4" named session 19's
-candidate, which was not adopted). Artefacts record it beside ``PROTOCOL_VERSION`` (``wgripper.provenance``) so that labels
+candidate, which was not adopted; session 24's edge crossings, ``SimConfig.edge_crossings``, are not adopted
+either). Artefacts record it beside ``PROTOCOL_VERSION`` (``wgripper.provenance``) so that labels
 of two revisions are not mixed unknowingly; unlike the version it is not checked on reading."""
 
 
@@ -213,6 +214,13 @@ class SimConfig:
     """Spacing of the finger-surface samples on the inner face, fingertip and sides [m]; 2 mm moved 6.7% of
     the shake labels of session 18's rows at 2.2-2.7 x the step (docs/benchmarks.md, "Session 22")."""
 
+    edge_crossings: int = 0
+    """1: where one of the finger's convex edges (the fingertip's or a side's, along the inner face) crosses one
+    of the object's convex sharp edges, the contact is met as rigid engines meet it, pushed along the two edges'
+    common normal at their crossing (``kernels.finger_contact.edge_crossing``); 0: by the surface samples alone
+    (contact v3.5). Session 24's candidate: it moves adversarial's labels onto the references' but costs a third
+    of the throughput, and is off until it is fast (docs/benchmarks.md, "Session 24")."""
+
     def __post_init__(self) -> None:
         _check_range("dt", self.dt, 1e-5, 5e-3)
         for name in ("contact_stiffness", "drive_kp", "drive_kd", "hand_kp", "hand_kv"):
@@ -229,6 +237,7 @@ class SimConfig:
         _check_range("edge_sample_spacing", self.edge_sample_spacing, 2.0e-4, 0.05)
         _check_range("finger_sample_spacing", self.finger_sample_spacing, 1.0e-3, 0.01)
         _check_int("sdf_cells", self.sdf_cells, 8, 1024)
+        _check_int("edge_crossings", self.edge_crossings, 0, 1)
         if (not isinstance(self.sdf_spacing, (tuple, list)) or len(self.sdf_spacing) != 2
                 or not all(isinstance(x, (int, float)) and 5.0e-5 <= x <= 0.01 for x in self.sdf_spacing)
                 or self.sdf_spacing[0] > self.sdf_spacing[1]):

@@ -22,9 +22,10 @@ def _box(size, name="box"):
     return prepare(trimesh.creation.box(size), name, 0, normalise=False, pose_mode="as_given")
 
 
-def _contact_force(obj, control, position, quat, slide=0.0):
-    """Contact force [N] on ``obj`` at the given pose, with the hand at HAND_Z, from one contact evaluation."""
-    preset = get_preset("design")
+def _contact_force(obj, control, position, quat, slide=0.0, **sim_overrides):
+    """Contact force [N] on ``obj`` at the given pose, with the hand at HAND_Z, from one contact evaluation
+    (``sim_overrides``: SimConfig fields)."""
+    preset = get_preset("design", **sim_overrides)
     scenario = make_scenario([obj], 1, preset.trial, 0.0, 0)
     scenario.position[0, 0] = position
     scenario.quat[0, 0] = quat
@@ -82,6 +83,47 @@ def test_corner_on_a_sloped_face_is_pushed_along_the_finger_normal():
     force = _contact_force(obj, control, centre, rot.as_quat())
     assert np.linalg.norm(force) > 0.5
     assert _angle(force, n_finger) < 2.0
+
+
+def _edge_across_the_tip(edge, outward, depth, offset=0.0):
+    """(centre, quaternion) of a 4 cm box whose convex edge runs along unit ``edge`` with its faces' outward
+    normals bracketing unit ``outward`` (normal to ``edge``; the bisector of the two faces), placed so that the
+    edge passes ``depth`` [m] beyond the left fingertip's edge along ``outward`` at v = ``offset`` [m]."""
+    half = 0.02
+    local = np.stack([np.array([-1.0, 1.0, 0.0]) / np.sqrt(2.0), [0.0, 0.0, 1.0]], 1)
+    world = np.stack([outward, edge], 1)
+    local = np.concatenate([local, np.cross(local[:, 0], local[:, 1])[:, None]], 1)
+    world = np.concatenate([world, np.cross(world[:, 0], world[:, 1])[:, None]], 1)
+    rot = world @ local.T
+    tip_edge = np.array([-OPEN_GAP / 2, offset, HAND_Z - FINGER_DROP - 0.03])
+    crest = tip_edge + depth * outward
+    return crest - rot @ np.array([-half, half, 0.0]), Rotation.from_matrix(rot).as_quat()
+
+
+def test_edges_that_cross_are_pushed_along_their_common_normal():
+    """Tolerance 2 degrees (rigid engines' edge-edge contact): a box's edge crossing the fingertip's edge at 45
+    degrees to both of the fingertip's faces is pushed along the two edges' cross product, not along either
+    face's normal; and the force does not depend on where between two finger samples the crossing lies (2%)."""
+    edge = np.array([0.5, 1.0, 0.5]) / np.linalg.norm([0.5, 1.0, 0.5])
+    common = np.cross([0.0, 1.0, 0.0], edge)
+    common /= np.linalg.norm(common)  # (1, 0, -1) / sqrt 2: out of the finger and down
+    obj = _box((0.04, 0.04, 0.04))
+    control = np.zeros((1, 2, 5, 5))
+    forces = []
+    for offset in (0.0, 0.0007, 0.0013, 0.0019):  # the finger samples lie every 4 mm from v = 0
+        centre, quat = _edge_across_the_tip(edge, -common, 3e-4, offset)
+        forces.append(_contact_force(obj, control, centre, quat, edge_crossings=1))
+    for f in forces:
+        assert np.linalg.norm(f) > 1.0
+        assert _angle(f, common) < 2.0
+    sizes = [np.linalg.norm(f) for f in forces]
+    assert max(sizes) / min(sizes) < 1.02
+    # Without the crossing (contact v3.5) the samples carry it: on a sample (22 degrees off the common normal
+    # when written) it is pushed along the object's distance gradient there, between two samples not at all.
+    on_sample = _contact_force(obj, control, *_edge_across_the_tip(edge, -common, 3e-4, 0.0), edge_crossings=0)
+    between = _contact_force(obj, control, *_edge_across_the_tip(edge, -common, 3e-4, 0.0019), edge_crossings=0)
+    assert _angle(on_sample, common) > 5.0
+    assert np.linalg.norm(between) == 0.0
 
 
 def test_nothing_passes_through_a_finger_at_any_depth():
@@ -223,9 +265,10 @@ def test_fingers_stop_where_their_inner_faces_meet():
     assert sim.buffers[out].slide.numpy()[0] == pytest.approx(limit[1], abs=1e-6)
 
 
-def test_fast_and_taped_contact_kernels_agree(bench):
+@pytest.mark.parametrize("edge_crossings", [0, 1])
+def test_fast_and_taped_contact_kernels_agree(bench, edge_crossings):
     """One step from the same mid-grasp state through both kernel variants: the same forces."""
-    preset = get_preset("design")
+    preset = get_preset("design", edge_crossings=edge_crossings)
     space = DesignSpace()
     rng = np.random.default_rng(3)
     designs = np.clip(space.neutral + rng.normal(0, 0.08, (2, space.size)), 0, 1)
@@ -301,3 +344,49 @@ def test_far_object_feels_nothing():
     force = _contact_force(obj, np.zeros((1, 2, 5, 5)), (0.4, 0.4, 0.5), [0, 0, 0, 1])
     np.testing.assert_array_equal(force, 0.0)
     assert H_MIN < 0 < H_MAX
+
+
+def test_edge_crossing_depth_is_differentiable_in_the_finger_sample():
+    """The crossing's depth through a taped launch of ``edge_crossing`` against central differences in the
+    sample's position (the design gradient reaches the contact through the finger samples' positions)."""
+    import warp as wp
+
+    from wgripper.kernels import finger_contact as fc
+
+    @wp.kernel
+    def depth_of(q: wp.array[wp.vec3], t: wp.array3d[wp.vec3], m1: wp.array3d[wp.vec3], m2: wp.array3d[wp.vec3],
+                 s_range: wp.array3d[wp.vec2], a: wp.array[wp.vec3], b: wp.array[wp.vec3], n1: wp.array[wp.vec3],
+                 n2: wp.array[wp.vec3], out: wp.array[float]):
+        d, n, p = fc.edge_crossing(wp.transform_identity(), q[0], 0, 0, 0, 0, t, m1, m2, s_range, a, b, n1, n2)
+        out[0] = d
+
+    edge = np.array([0.5, 1.0, 0.5]) / np.linalg.norm([0.5, 1.0, 0.5])
+    outward = -np.cross([0.0, 1.0, 0.0], edge)
+    outward /= np.linalg.norm(outward)
+    side = np.cross(edge, outward)  # the two faces' normals: the outward bisector turned 45 degrees either way
+    n1, n2 = (outward + side) / np.sqrt(2.0), (outward - side) / np.sqrt(2.0)
+    crest = np.array([0.0, 0.0005, 0.0]) + 3e-4 * outward
+    finger = [wp.array(np.array(x, np.float32).reshape(1, 1, 1, -1), dtype=dtype) for x, dtype in (
+        ([0.0, 1.0, 0.0], wp.vec3), ([1.0, 0.0, 0.0], wp.vec3), ([0.0, 0.0, -1.0], wp.vec3), ([-0.002, 0.002], wp.vec2))]
+    arrays = finger + [wp.array([x.astype(np.float32)], dtype=wp.vec3)
+                       for x in (crest - 0.02 * edge, crest + 0.02 * edge, n1, n2)]
+
+    def depth(q, grad=False):
+        qa = wp.array([q.astype(np.float32)], dtype=wp.vec3, requires_grad=grad)
+        out = wp.zeros(1, dtype=float, requires_grad=grad)
+        tape = wp.Tape()
+        with tape:
+            wp.launch(depth_of, dim=1, inputs=[qa, *arrays], outputs=[out])
+        if not grad:
+            return float(out.numpy()[0])
+        tape.backward(grads={out: wp.array([1.0], dtype=float)})
+        return float(out.numpy()[0]), qa.grad.numpy()[0]
+
+    q0 = np.zeros(3)
+    value, grad = depth(q0, grad=True)
+    assert value == pytest.approx(3e-4, rel=1e-3)
+    h = 2e-5
+    fd = np.array([(depth(q0 + h * e) - depth(q0 - h * e)) / (2 * h) for e in np.eye(3)])
+    np.testing.assert_allclose(grad, fd, atol=2e-3)
+    # Moving the finger edge along the common normal changes the depth one for one; along the edge, not at all.
+    np.testing.assert_allclose(grad, -outward, atol=2e-3)

@@ -25,7 +25,8 @@ def short_sim(bench):
 
 @pytest.mark.parametrize("over", [
     # A window where the grasps slip smoothly (surrogate 9e-4): 1e5 N/m, an 8.8 N grip; cosine 1.0000 and
-    # relative error 0.005 at h = 3e-4. Friction there is clamped at mu times the pair's resolved normal
+    # relative error 0.005 at h = 3e-4 (with ``edge_crossings=1``: 0.002; the crossing edges' own gradient is
+    # checked in ``tests/kernels/test_finger_contact.py``). Friction there is clamped at mu times the pair's resolved normal
     # force of the step before (``StepBuffers.cone``), and shares one elliptic limit with the torsion, so
     # the check covers both. The check is only as good as the window is smooth, and the window moves with
     # each contact revision (docs/results/v3/s20/grad_window.jsonl): under contact v3.5 (finer object

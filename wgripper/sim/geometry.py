@@ -206,6 +206,126 @@ def finger_template(tile: int, group: int, spacing: float = FINGER_SAMPLE_SPACIN
     return np.concatenate(kinds).astype(np.int32), np.concatenate(params), np.concatenate(areas)
 
 
+def finger_edge_kinds(face: np.ndarray, param: np.ndarray) -> np.ndarray:
+    """Which of the finger's convex edges each template sample (``finger_template``) lies on, shape [S] int
+    (``kernels.finger_surface.EDGE_*``): the row where the inner face meets the fingertip (inner-face samples at
+    w = -H/2, fingertip samples at lambda = 1) and the columns where it meets a side (inner-face samples at
+    |v| = W/2, side samples at lambda = 1); a corner counts as the fingertip's. Every other sample: none. The
+    edge where the inner face meets the palm lies under the palm and is left out."""
+    from ..kernels import finger_surface as fs
+
+    hw, hh, tol = FINGER_WIDTH / 2, FINGER_HEIGHT / 2, 1e-7
+    kind = np.full(len(face), fs.EDGE_NONE, np.int32)
+    inner, tip = face == fs.FACE_INNER, face == fs.FACE_TIP
+    side = (face == fs.FACE_SIDE_NEG) | (face == fs.FACE_SIDE_POS)
+    kind[inner & (np.abs(np.abs(param[:, 0]) - hw) < tol)] = fs.EDGE_SIDE
+    kind[side & (np.abs(param[:, 0] - 1.0) < tol)] = fs.EDGE_SIDE
+    kind[inner & (np.abs(param[:, 1] + hh) < tol)] = fs.EDGE_TIP
+    kind[side & (np.abs(param[:, 0] - 1.0) < tol) & (np.abs(param[:, 1] + hh) < tol)] = fs.EDGE_TIP
+    kind[tip & (np.abs(param[:, 1] - 1.0) < tol)] = fs.EDGE_TIP
+    return kind
+
+
+_EDGE_CACHE: dict[tuple, tuple[np.ndarray, ...]] = {}
+
+
+def object_edges(obj: PreparedObject) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The object's convex sharp edges (faces meeting at more than ``objects.mesh.SHARP_EDGE_ANGLE``) as
+    segments in the object frame: (start [E, 3] m, end [E, 3] m, the two faces' outward normals [E, 3] each),
+    in Morton order of their midpoints.
+    What the edge-crossing contact meets the finger's own edges with (``kernels.finger_contact.edge_crossing``);
+    a mesh trimesh cannot build adjacency for has none."""
+    import trimesh
+
+    from ..objects.mesh import SHARP_EDGE_ANGLE
+
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()))
+    if key not in _EDGE_CACHE:
+        empty = tuple(np.zeros((0, 3)) for _ in range(4))
+        try:
+            mesh = trimesh.Trimesh(obj.vertices, obj.faces, process=False)
+            sharp = (np.asarray(mesh.face_adjacency_angles) > SHARP_EDGE_ANGLE) & np.asarray(mesh.face_adjacency_convex)
+            edges = np.asarray(mesh.face_adjacency_edges)[sharp]
+            pairs = np.asarray(mesh.face_adjacency)[sharp]
+            normals = np.asarray(mesh.face_normals)
+            out = (mesh.vertices[edges[:, 0]], mesh.vertices[edges[:, 1]], normals[pairs[:, 0]], normals[pairs[:, 1]])
+            if len(edges):  # Morton order of the midpoints, so that runs of edges are compact (culling chunks)
+                order = morton_order(0.5 * (out[0] + out[1]))
+                out = tuple(x[order] for x in out)
+        except Exception:  # noqa: BLE001  (a mesh without adjacency has no edges to cross)
+            out = empty
+        _EDGE_CACHE[key] = tuple(np.asarray(x, np.float64) for x in out)
+    return _EDGE_CACHE[key]
+
+
+def edge_chunks(edges: list[tuple[np.ndarray, ...]], chunk: int) -> tuple[np.ndarray, ...]:
+    """Several objects' edges (``object_edges``) packed for the contact kernels: each object's run padded with
+    zero-length edges to a multiple of ``chunk``, so that no chunk mixes two objects. Returns (start [O] int,
+    count [O] int (padded), start points, end points, normals 1, normals 2 (each [E, 3]), chunk centres [C, 3]
+    and radii [C] over both ends of the chunk's edges); one zero edge and chunk when there are none."""
+    starts, counts, parts = [], [], [[], [], [], []]
+    n = 0
+    for e in edges:
+        k = len(e[0])
+        pad = (-k) % chunk
+        starts.append(n)
+        counts.append(k + pad)
+        for i in range(4):
+            fill = np.repeat(e[i][:1] if k else np.zeros((1, 3)), pad, axis=0)
+            parts[i].append(np.concatenate([e[i], fill]).reshape(-1, 3))
+        n += k + pad
+    if n == 0:
+        arrays = [np.zeros((chunk, 3)) for _ in range(4)]
+    else:
+        arrays = [np.concatenate(p) for p in parts]
+    ends = np.stack([arrays[0], arrays[1]], 1).reshape(-1, chunk * 2, 3)
+    centres = 0.5 * (ends.min(1) + ends.max(1))
+    radii = np.linalg.norm(ends - centres[:, None], axis=2).max(1) + 1e-6
+    return np.array(starts, np.int32), np.array(counts, np.int32), *arrays, centres, radii
+
+
+EDGE_MASK_CELL = 0.003
+"""Cell of an object's edge mask [m] (``edge_mask``)."""
+
+
+def edge_mask(edges: tuple[np.ndarray, ...], reach: float, cell: float = EDGE_MASK_CELL
+              ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """Which cells of a grid over the object lie within ``reach`` [m] of one of its convex edges
+    (``object_edges``): (origin [3] m, cell m, dims [3] int, mask [nx * ny * nz] int, 1 near an edge). A finger
+    edge sample outside the marked cells crosses no edge, so the contact kernels search only inside them. A cell is
+    marked when its centre lies within reach plus its half-diagonal of an edge, so every point of it within reach
+    is. No edges: one unmarked cell."""
+    a, b = edges[0], edges[1]
+    if len(a) == 0:
+        return np.zeros(3), cell, np.ones(3, np.int32), np.zeros(1, np.int32)
+    r = reach + 0.5 * np.sqrt(3.0) * cell
+    ends = np.concatenate([a, b])
+    origin = ends.min(0) - r
+    dims = (np.ceil((ends.max(0) + r - origin) / cell).astype(np.int32) + 1)
+    mask = np.zeros(dims, bool)
+    for p, q in zip(a, b):
+        lo = np.maximum(((np.minimum(p, q) - r - origin) / cell).astype(int), 0)
+        hi = np.minimum(((np.maximum(p, q) + r - origin) / cell).astype(int) + 1, dims)
+        idx = np.stack(np.meshgrid(*[np.arange(lo[k], hi[k]) for k in range(3)], indexing="ij"), -1).reshape(-1, 3)
+        centre = origin + (idx + 0.5) * cell
+        d = q - p
+        t = np.clip(((centre - p) @ d) / max(float(d @ d), 1e-18), 0.0, 1.0)
+        near = np.linalg.norm(centre - (p + t[:, None] * d), axis=1) <= r
+        mask[tuple(idx[near].T)] = True
+    return origin, cell, dims, mask.ravel().astype(np.int32)
+
+
+_MASK_CACHE: dict[tuple, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
+
+
+def object_edge_mask(obj: PreparedObject, reach: float) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """``edge_mask`` of the object's ``object_edges``, kept in memory per object (a batch load reuses it)."""
+    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), float(reach))
+    if key not in _MASK_CACHE:
+        _MASK_CACHE[key] = edge_mask(object_edges(obj), reach)
+    return _MASK_CACHE[key]
+
+
 def finger_reach(control: np.ndarray) -> np.ndarray:
     """The furthest either finger of each design reaches past its neutral plane toward the object [m]
     (0 for a flat or recessed finger); control [m], shape [design_count, 2, 5, 5] -> [design_count].

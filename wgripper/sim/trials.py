@@ -20,7 +20,8 @@ import warp as wp
 from ..config import Preset, SimConfig, TrialConfig, get_preset
 from ..gripper.design import FINGER_DROP, DesignSpace
 from ..objects.mesh import PreparedObject
-from .geometry import chunk_spheres, chunked_samples, finger_reach, finger_template, object_sdf, slide_limit
+from .geometry import (chunk_spheres, chunked_samples, edge_chunks, edge_mask, finger_edge_kinds, finger_reach,
+                       finger_template, object_edge_mask, object_edges, object_sdf, slide_limit)
 from .layout import WorldLayout
 from .scenario import Scenario, make_scenario
 
@@ -247,6 +248,14 @@ class TrialSimulator:
             wp.array(param.astype(np.float32), dtype=wp.vec2, device=self.device),
             wp.array(area.astype(np.float32), dtype=float, device=self.device),
         )
+        kinds = finger_edge_kinds(face, param)
+        self.finger_template_edge = wp.array(kinds, dtype=int, device=self.device)
+        self.finger_edge_samples = wp.array(np.flatnonzero(kinds).astype(np.int32), dtype=int, device=self.device)
+        # Which tiles and groups of the template hold an edge sample: only they get the crossings' culling margin.
+        tile_edge = (kinds.reshape(-1, finger_contact.FINGER_TILE) != 0).any(1)
+        self.finger_tile_edge = wp.array(tile_edge.astype(np.int32), dtype=int, device=self.device)
+        self.finger_group_edge = wp.array(tile_edge.reshape(-1, finger_contact.FINGER_GROUP).any(1).astype(np.int32),
+                                          dtype=int, device=self.device)
         self.finger_sample_count = len(face)
         self._point_capacity = 0
 
@@ -302,6 +311,25 @@ class TrialSimulator:
 
         self.finger_chunk_center, self.finger_chunk_radius = spheres(self._fc.FINGER_TILE)
         self.finger_group_center, self.finger_group_radius = spheres(self._fc.FINGER_TILE * self._fc.FINGER_GROUP)
+        # The objects' convex sharp edges, for the edge-crossing contact (none when it is off).
+        edges = [object_edges(o) if self.sim.edge_crossings else tuple(np.zeros((0, 3)) for _ in range(4))
+                 for o in objects]
+        e_start, e_count, *e_arrays, e_centre, e_radius = edge_chunks(edges, self._fc.EDGE_CHUNK)
+        self.object_edge_start = wp.array(e_start, dtype=int, device=dev)
+        self.object_edge_count = wp.array(e_count, dtype=int, device=dev)
+        self.edge_a, self.edge_b, self.edge_n1, self.edge_n2 = (
+            wp.array(x.astype(np.float32), dtype=wp.vec3, device=dev) for x in e_arrays)
+        self.edge_chunk_center = wp.array(e_centre.astype(np.float32), dtype=wp.vec3, device=dev)
+        self.edge_chunk_radius = wp.array(e_radius.astype(np.float32), dtype=float, device=dev)
+        masks = [object_edge_mask(o, self._fc.EDGE_REACH) if self.sim.edge_crossings else edge_mask(e, 0.0)
+                 for o, e in zip(objects, edges)]
+        m_sizes = np.array([len(m[3]) for m in masks])
+        self.edge_mask_origin = wp.array(np.array([[*m[0], m[1]] for m in masks], np.float32), dtype=wp.vec4,
+                                         device=dev)
+        self.edge_mask_dims = wp.array(np.stack([m[2] for m in masks]).astype(np.int32), dtype=wp.vec3i, device=dev)
+        self.edge_mask_start = wp.array(np.concatenate([[0], np.cumsum(m_sizes)[:-1]]).astype(np.int32), dtype=int,
+                                        device=dev)
+        self.edge_mask = wp.array(np.concatenate([m[3] for m in masks]).astype(np.int32), dtype=int, device=dev)
         sdfs = [object_sdf(o, cells=self.sim.sdf_cells, spacing=self.sim.sdf_spacing) for o in objects]
         sizes = np.array([len(g[3]) for g in sdfs])
         self.object_sdf_start = wp.array(np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int32), dtype=int,
@@ -327,6 +355,8 @@ class TrialSimulator:
         self.finger_contact_index = wp.zeros(shape, dtype=int, device=dev)
         self.finger_contact_depth = wp.zeros(shape, dtype=float, device=dev)
         self.finger_contact_normal = wp.zeros(shape, dtype=wp.vec3, device=dev)
+        self.finger_contact_point = wp.zeros(shape, dtype=wp.vec3, device=dev)
+        self.finger_crossing = wp.full(shape, -1, dtype=int, device=dev)
 
         per_trial = lambda a: a[o_idx, t_idx]  # noqa: E731
         mass = per_trial(scenario.mass)
@@ -376,6 +406,16 @@ class TrialSimulator:
         self.finger_weight = wp.zeros((D, 2, S), dtype=float, device=self.device, requires_grad=rg)
         wp.launch(fs.place_finger_samples, dim=(D, 2, S), inputs=[field_table, *self.finger_template],
                   outputs=[self.finger_sample, self.finger_normal, self.finger_weight], device=self.device)
+        # The finger edges through its edge samples (``edge_crossing``; the design gradient flows through the
+        # samples' positions, not these directions).
+        z = lambda dtype: wp.zeros((D, 2, S), dtype=dtype, device=self.device)  # noqa: E731
+        self.finger_edge_t, self.finger_edge_m1, self.finger_edge_m2 = z(wp.vec3), z(wp.vec3), z(wp.vec3)
+        self.finger_edge_range = z(wp.vec2)
+        reach = min(0.5 * self.sim.finger_sample_spacing, float(self._fc.EDGE_CULL))
+        wp.launch(fs.place_finger_edges, dim=(D, 2, S),
+                  inputs=[field_table, self.finger_template_edge, self.finger_sample, reach],
+                  outputs=[self.finger_edge_t, self.finger_edge_m1, self.finger_edge_m2, self.finger_edge_range],
+                  device=self.device)
 
     # ------------------------------------------------------------------------------------------------------
     def step(self, state_in, state_out, buf_in: StepBuffers, buf_out: StepBuffers, sums: ContactSums,
@@ -397,7 +437,11 @@ class TrialSimulator:
                        sums.implicit_slide, sums.hand_implicit, sums.normal, sums.normal_row, sums.floor_mat,
                        sums.floor_wrench, self.penetration, self.hold_penetration]
         sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
-                  self.sdf, self.finger_sample, self.finger_weight, self.finger_normal]
+                  self.sdf, self.finger_sample, self.finger_weight, self.finger_normal, self.finger_edge_t,
+                  self.finger_edge_m1, self.finger_edge_m2, self.finger_edge_range, self.object_edge_start,
+                  self.object_edge_count, self.edge_a, self.edge_b, self.edge_n1, self.edge_n2, self.edge_chunk_center,
+                  self.edge_chunk_radius, self.edge_mask_origin, self.edge_mask_dims, self.edge_mask_start,
+                  self.edge_mask, self.finger_template_edge]
         # Friction, torsion, hardening and step: the same scalars close every contact kernel's inputs.
         friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
                     sim.hardening_ratio, sim.dt]
@@ -424,10 +468,11 @@ class TrialSimulator:
                 inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
                         self.world_stiffness, self.world_damping, buf_in.step, self.object_radius, *sdf_in,
                         self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
-                        self.finger_group_radius, buf_in.hand, buf_in.hand_vel,
+                        self.finger_group_radius, self.finger_tile_edge, self.finger_group_edge, buf_in.hand, buf_in.hand_vel,
                         buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
                         buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, buf_in.cone, *friction,
-                        self.finger_contact_index, self.finger_contact_depth, self.finger_contact_normal],
+                        self.finger_contact_index, self.finger_contact_depth, self.finger_contact_normal,
+                        self.finger_contact_point],
                 outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
                          buf_out.finger_entry_p, *contact_out],
                 device=dev,
@@ -460,6 +505,11 @@ class TrialSimulator:
         """The contact of ``step`` with the one-sample-a-thread kernels (exact adjoints)."""
         fc, dev, W = self._fc, self.device, self.world_count
         cap, S = self._point_capacity, self.finger_sample_count
+        if self.sim.edge_crossings:  # the edge-crossing search, which the fast kernel runs inline
+            wp.launch(fc.find_edge_crossings, dim=(W, 2, len(self.finger_edge_samples)),
+                      inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in[:6], *sdf_in[8:],
+                              buf_in.hand, buf_in.slide, self.finger_edge_samples],
+                      outputs=[self.finger_crossing], device=dev)
         obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
                   self.point_normal, table]
         wp.launch(fc.tape_object_depth, dim=(W, cap),
@@ -467,8 +517,8 @@ class TrialSimulator:
                           buf_in.step, buf_in.stamp, buf_in.face],
                   outputs=[sums.pair_sum, sums.pair_patch], device=dev)
         wp.launch(fc.tape_finger_depth, dim=(W, 2, S),
-                  inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in, buf_in.hand,
-                          buf_in.slide, buf_in.step, buf_in.finger_stamp, buf_in.finger_entry_n,
+                  inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in, self.finger_crossing,
+                          buf_in.hand, buf_in.slide, buf_in.step, buf_in.finger_stamp, buf_in.finger_entry_n,
                           buf_in.finger_entry_p],
                   outputs=[sums.finger_sum, sums.finger_patch], device=dev)
         common = [state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
@@ -479,7 +529,7 @@ class TrialSimulator:
                           buf_in.stamp, buf_in.face, buf_in.cone, *friction],
                   outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out], device=dev)
         wp.launch(fc.tape_finger_forces, dim=(W, 2, S),
-                  inputs=[*common, *sdf_in, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick,
+                  inputs=[*common, *sdf_in, self.finger_crossing, *moving, sums.finger_sum, sums.finger_patch, buf_in.finger_stick,
                           buf_in.finger_twist, buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p,
                           buf_in.cone, *friction],
                   outputs=[buf_out.finger_stick, buf_out.finger_twist, buf_out.finger_stamp, buf_out.finger_entry_n,
