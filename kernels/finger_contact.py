@@ -794,12 +794,13 @@ def finger_sample_depth(
     spacing: float,
     dims: wp.vec3i,
 ):
-    """(depth [m] inside the object, 0 outside; its object-frame distance gradient) of world point q."""
+    """(depth [m] inside the object, 0 outside; its object-frame distance gradient; the signed distance [m],
+    ``BAND`` off the grid) of world point q."""
     phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, wp.transform_point(X_inv, q))
     depth = float(0.0)
     if phi < 0.0 and wp.length_sq(grad) > 1.0e-12:
         depth = -phi
-    return depth, grad
+    return depth, grad, phi
 
 
 EDGE_CROSS_SIN = wp.constant(0.2588)
@@ -939,11 +940,20 @@ def object_distance_bound(
 
 
 @wp.func
-def crossing_candidate(q_o: wp.vec3, phi: float, origin: wp.vec3, spacing: float, dims: wp.vec3i,
-                       mask_origin: wp.vec4, mask_dims: wp.vec3i, mask_start: int, edge_mask: wp.array[int]):
+def grid_box(origin: wp.vec3, spacing: float, dims: wp.vec3i):
+    """(lower, upper corner) [m] of the box the object lies in inside its distance grid: the grid less its
+    two-cell pad (``geometry.object_sdf``)."""
+    return origin + wp.vec3(2.0 * spacing), origin + spacing * wp.vec3(float(dims[0] - 3), float(dims[1] - 3),
+                                                                       float(dims[2] - 3))
+
+
+@wp.func
+def crossing_candidate(q_o: wp.vec3, phi: float, box_lo: wp.vec3, box_hi: wp.vec3, mask_origin: wp.vec4,
+                       mask_dims: wp.vec3i, mask_start: int, edge_mask: wp.array[int]):
     """Whether a finger edge sample at object-frame point q_o may carry a crossing: near the object (within
-    EDGE_CULL by its grid's distance phi [m], ``BAND`` off the grid, where the distance to the object's box
-    stands in) and in a cell of the object's edge mask (``geometry.edge_mask``: within reach of a convex edge)."""
+    EDGE_CULL by its grid's distance phi [m]; ``BAND`` off the grid, where the distance to the object's box
+    [box_lo, box_hi] (``grid_box``) stands in) and in a cell of the object's edge mask (``geometry.edge_mask``:
+    within reach of a convex edge)."""
     g = (q_o - wp.vec3(mask_origin[0], mask_origin[1], mask_origin[2])) / mask_origin[3]
     if g[0] < 0.0 or g[1] < 0.0 or g[2] < 0.0:
         return False
@@ -956,8 +966,6 @@ def crossing_candidate(q_o: wp.vec3, phi: float, origin: wp.vec3, spacing: float
         return False
     if phi < BAND:
         return phi < EDGE_CULL
-    box_lo = origin + wp.vec3(2.0 * spacing)
-    box_hi = origin + spacing * wp.vec3(float(dims[0] - 3), float(dims[1] - 3), float(dims[2] - 3))
     return box_gap(q_o, box_lo, box_hi) < EDGE_CULL
 
 
@@ -1021,12 +1029,12 @@ def find_edge_crossings(
     finger_edge_m1: wp.array3d[wp.vec3],
     finger_edge_m2: wp.array3d[wp.vec3],
     finger_edge_range: wp.array3d[wp.vec2],
-    object_edge_start: wp.array[int],
-    object_edge_count: wp.array[int],
     edge_a: wp.array[wp.vec3],
     edge_b: wp.array[wp.vec3],
     edge_n1: wp.array[wp.vec3],
     edge_n2: wp.array[wp.vec3],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
     edge_chunk_center: wp.array[wp.vec3],
     edge_chunk_radius: wp.array[float],
     edge_mask_origin: wp.array[wp.vec4],
@@ -1054,8 +1062,9 @@ def find_edge_crossings(
     origin = object_sdf_origin[obj]
     spacing = object_sdf_spacing[obj]
     dims = object_sdf_dims[obj]
+    box_lo, box_hi = grid_box(origin, spacing, dims)
     if object_edge_count[obj] > 0 and crossing_candidate(
-            q_o, sdf_value(sdf, object_sdf_start[obj], origin, spacing, dims, q_o), origin, spacing, dims,
+            q_o, sdf_value(sdf, object_sdf_start[obj], origin, spacing, dims, q_o), box_lo, box_hi,
             edge_mask_origin[obj], edge_mask_dims[obj], edge_mask_start[obj], edge_mask):
         crossing_out[world, finger, i] = find_crossing(
             X, q, finger, finger_edge_t[design, finger, i], finger_edge_m1[design, finger, i],
@@ -1087,12 +1096,12 @@ def eval_finger_samples(
     finger_edge_m1: wp.array3d[wp.vec3],
     finger_edge_m2: wp.array3d[wp.vec3],
     finger_edge_range: wp.array3d[wp.vec2],
-    object_edge_start: wp.array[int],
-    object_edge_count: wp.array[int],
     edge_a: wp.array[wp.vec3],
     edge_b: wp.array[wp.vec3],
     edge_n1: wp.array[wp.vec3],
     edge_n2: wp.array[wp.vec3],
+    object_edge_start: wp.array[int],
+    object_edge_count: wp.array[int],
     edge_chunk_center: wp.array[wp.vec3],
     edge_chunk_radius: wp.array[float],
     edge_mask_origin: wp.array[wp.vec4],
@@ -1195,8 +1204,7 @@ def eval_finger_samples(
 
     # The object lies inside the grid less its two-cell pad (``geometry.object_sdf``): a chunk whose
     # centre is off the grid is culled by its distance to that box.
-    box_lo = origin + wp.vec3(2.0 * spacing)
-    box_hi = origin + spacing * wp.vec3(float(dims[0] - 3), float(dims[1] - 3), float(dims[2] - 3))
+    box_lo, box_hi = grid_box(origin, spacing, dims)
 
     # Loop 1: which samples are inside the object, and the pair's S_p. A group (then a tile) is skipped
     # when its bounding sphere is clear of the object's bounding sphere, or of the object itself by the
@@ -1232,15 +1240,13 @@ def eval_finger_samples(
                                     a_i = finger_weight[design, finger, i]
                                     if a_i > 0.0 and (not edges_only or finger_edge_kind[i] != 0):
                                         q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-                                        q_o = wp.transform_point(X_inv, q)
-                                        phi, grad = sdf_lookup(sdf, start, origin, spacing, dims, q_o)
-                                        d = float(0.0)
-                                        if phi < 0.0 and wp.length_sq(grad) > 1.0e-12:
-                                            d = -phi  # finger_sample_depth's depth
+                                        d, grad, phi = finger_sample_depth(X_inv, q, sdf, start, origin, spacing,
+                                                                           dims)
                                         j_e = int(-1)
                                         if margin > 0.0 and finger_edge_kind[i] != 0 and crossing_candidate(
-                                                q_o, phi, origin, spacing, dims, edge_mask_origin[obj],
-                                                edge_mask_dims[obj], edge_mask_start[obj], edge_mask):
+                                                wp.transform_point(X_inv, q), phi, box_lo, box_hi,
+                                                edge_mask_origin[obj], edge_mask_dims[obj], edge_mask_start[obj],
+                                                edge_mask):
                                             j_e = find_crossing(
                                                 X, q, finger, finger_edge_t[design, finger, i],
                                                 finger_edge_m1[design, finger, i], finger_edge_m2[design, finger, i],
@@ -1578,19 +1584,10 @@ def tape_finger_depth(
     finger_edge_m1: wp.array3d[wp.vec3],
     finger_edge_m2: wp.array3d[wp.vec3],
     finger_edge_range: wp.array3d[wp.vec2],
-    object_edge_start: wp.array[int],
-    object_edge_count: wp.array[int],
     edge_a: wp.array[wp.vec3],
     edge_b: wp.array[wp.vec3],
     edge_n1: wp.array[wp.vec3],
     edge_n2: wp.array[wp.vec3],
-    edge_chunk_center: wp.array[wp.vec3],
-    edge_chunk_radius: wp.array[float],
-    edge_mask_origin: wp.array[wp.vec4],
-    edge_mask_dims: wp.array[wp.vec3i],
-    edge_mask_start: wp.array[int],
-    edge_mask: wp.array[int],
-    finger_edge_kind: wp.array[int],
     crossing: wp.array3d[int],
     hand_pos: wp.array[wp.vec3],
     finger_slide: wp.array[float],
@@ -1609,8 +1606,8 @@ def tape_finger_depth(
     design = world_design[world]
     X = body_q[world]
     q = finger_sample_world(finger_sample[design, finger, i], finger, hand_pos[world], finger_slide[world])
-    depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
-                                      object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
+    depth, grad, phi = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
+                                           object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
     d_e, n_e, p = edge_crossing(X, q, finger, design, i, crossing[world, finger, i], finger_edge_t, finger_edge_m1,
                                 finger_edge_m2, finger_edge_range, edge_a, edge_b, edge_n1, edge_n2)
     if d_e > 0.0:
@@ -1648,19 +1645,10 @@ def tape_finger_forces(
     finger_edge_m1: wp.array3d[wp.vec3],
     finger_edge_m2: wp.array3d[wp.vec3],
     finger_edge_range: wp.array3d[wp.vec2],
-    object_edge_start: wp.array[int],
-    object_edge_count: wp.array[int],
     edge_a: wp.array[wp.vec3],
     edge_b: wp.array[wp.vec3],
     edge_n1: wp.array[wp.vec3],
     edge_n2: wp.array[wp.vec3],
-    edge_chunk_center: wp.array[wp.vec3],
-    edge_chunk_radius: wp.array[float],
-    edge_mask_origin: wp.array[wp.vec4],
-    edge_mask_dims: wp.array[wp.vec3i],
-    edge_mask_start: wp.array[int],
-    edge_mask: wp.array[int],
-    finger_edge_kind: wp.array[int],
     crossing: wp.array3d[int],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
@@ -1709,8 +1697,8 @@ def tape_finger_forces(
     hand = hand_pos[world]
     slide = finger_slide[world]
     q = finger_sample_world(finger_sample[design, finger, i], finger, hand, slide)
-    depth, grad = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
-                                      object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
+    depth, grad, phi = finger_sample_depth(wp.transform_inverse(X), q, sdf, object_sdf_start[obj],
+                                           object_sdf_origin[obj], object_sdf_spacing[obj], object_sdf_dims[obj])
     s_new = wp.vec3(0.0)
     tw_new = float(0.0)
     n0 = wp.vec3(0.0)

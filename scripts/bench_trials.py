@@ -43,21 +43,17 @@ def _objects(args):
 
 
 def _preset(args):
-    from wgripper.config import get_preset
+    from wgripper.config import get_preset, parse_overrides
 
     over = {}
     if args.grip_force is not None:
         over["grip_force"] = args.grip_force
     if args.dt is not None:
         over["dt"] = args.dt
-    for item in args.override:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--override {item!r} is not KEY=VALUE")
-        try:  # an integer field (edge_crossings, sdf_cells) takes an integer
-            over[key] = int(value) if value.lstrip("+-").isdigit() else float(value)
-        except ValueError:
-            raise SystemExit(f"--override {key}: {value!r} is not a number") from None
+    try:
+        over.update(parse_overrides(args.override))
+    except ValueError as e:
+        raise SystemExit(f"--override: {e}") from None
     return get_preset(args.preset, **over)
 
 

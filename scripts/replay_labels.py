@@ -77,6 +77,7 @@ def report_mujoco_dt(rep: dict) -> float | None:
 def main(argv=None) -> int:
     import numpy as np
 
+    from wgripper.config import parse_overrides
     from wgripper.sim.trials import run_trials
     from wgripper.util import quiet_warp
     from wgripper.validate.crosscheck import report_labels
@@ -93,15 +94,10 @@ def main(argv=None) -> int:
     if not path.is_file():
         p.error(f"report {path} does not exist")
     rep = json.loads(path.read_text())
-    over = {}
-    for item in args.overrides:
-        key, sep, value = item.partition("=")
-        if not sep:
-            p.error(f"override {item!r} is not KEY=VALUE")
-        try:  # an integer field (sdf_cells, edge_crossings) takes an integer
-            over[key] = int(value) if value.lstrip("+-").isdigit() else float(value)
-        except ValueError:
-            p.error(f"override {key}: {value!r} is not a number")
+    try:
+        over = parse_overrides(args.overrides)
+    except ValueError as e:
+        p.error(str(e))
     quiet_warp()
     from wgripper.validate.mujoco_ref import DT
 

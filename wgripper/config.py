@@ -277,6 +277,22 @@ PRESETS: dict[str, Preset] = {
 }
 
 
+def parse_overrides(items) -> dict:
+    """['dt=0.001', 'edge_crossings=1'] -> {'dt': 0.001, 'edge_crossings': 1}: KEY=VALUE overrides of
+    ``get_preset`` from a command line, an integer where the value is one (``sdf_cells``, ``edge_crossings``), else
+    a float. Raises ValueError naming the item that is not KEY=VALUE or not a number."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"override {item!r} is not KEY=VALUE")
+        try:
+            out[key] = int(value) if value.lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            raise ValueError(f"override {key}: {value!r} is not a number") from None
+    return out
+
+
 def get_preset(name: str | Preset, **overrides: Any) -> Preset:
     """The preset called ``name`` (or a ``Preset`` itself), with TrialConfig / SimConfig fields replaced by
     ``overrides`` (e.g. grip_force=1.5)."""

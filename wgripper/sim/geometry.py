@@ -69,6 +69,11 @@ def chunked_samples(obj: PreparedObject, chunk: int) -> tuple[np.ndarray, ...]:
     return p, obj.point_weight[order], obj.point_normal[order], centres, radii, flags.astype(np.int32)
 
 
+def _object_key(obj: PreparedObject) -> tuple:
+    """The in-memory caches' key of an object (its name and a cheap fingerprint of its mesh)."""
+    return obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum())
+
+
 SDF_BUILD = 1
 """Revision of ``_build_sdf``'s output (part of the disk cache's key): raise it when the builder changes."""
 _SDF_CACHE: dict[tuple, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
@@ -95,7 +100,7 @@ def object_sdf(obj: PreparedObject, device=None, cells: int | None = None,
 
     cells = SDF_CELLS if cells is None else int(cells)
     spacing = SDF_SPACING if spacing is None else tuple(float(x) for x in spacing)
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), cells, spacing, SDF_EXACT_BAND)
+    key = (*_object_key(obj), cells, spacing, SDF_EXACT_BAND)
     if key in _SDF_CACHE:
         return _SDF_CACHE[key]
     settings = repr((cells, spacing, SDF_EXACT_BAND, SDF_BUILD)).encode()
@@ -239,7 +244,7 @@ def object_edges(obj: PreparedObject) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
     from ..objects.mesh import SHARP_EDGE_ANGLE
 
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()))
+    key = _object_key(obj)
     if key not in _EDGE_CACHE:
         empty = tuple(np.zeros((0, 3)) for _ in range(4))
         try:
@@ -320,7 +325,7 @@ _MASK_CACHE: dict[tuple, tuple[np.ndarray, float, np.ndarray, np.ndarray]] = {}
 
 def object_edge_mask(obj: PreparedObject, reach: float) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
     """``edge_mask`` of the object's ``object_edges``, kept in memory per object (a batch load reuses it)."""
-    key = (obj.name, len(obj.vertices), float(np.abs(obj.vertices).sum()), float(reach))
+    key = (*_object_key(obj), float(reach))
     if key not in _MASK_CACHE:
         _MASK_CACHE[key] = edge_mask(object_edges(obj), reach)
     return _MASK_CACHE[key]

@@ -438,15 +438,17 @@ class TrialSimulator:
                        sums.floor_wrench, self.penetration, self.hold_penetration]
         sdf_in = [self.object_sdf_start, self.object_sdf_origin, self.object_sdf_spacing, self.object_sdf_dims,
                   self.sdf, self.finger_sample, self.finger_weight, self.finger_normal, self.finger_edge_t,
-                  self.finger_edge_m1, self.finger_edge_m2, self.finger_edge_range, self.object_edge_start,
-                  self.object_edge_count, self.edge_a, self.edge_b, self.edge_n1, self.edge_n2, self.edge_chunk_center,
-                  self.edge_chunk_radius, self.edge_mask_origin, self.edge_mask_dims, self.edge_mask_start,
-                  self.edge_mask, self.finger_template_edge]
+                  self.finger_edge_m1, self.finger_edge_m2, self.finger_edge_range, self.edge_a, self.edge_b,
+                  self.edge_n1, self.edge_n2]
+        # What the edge-crossing search reads besides (the fast kernel and ``find_edge_crossings``).
+        search_in = [self.object_edge_start, self.object_edge_count, self.edge_chunk_center, self.edge_chunk_radius,
+                     self.edge_mask_origin, self.edge_mask_dims, self.edge_mask_start, self.edge_mask,
+                     self.finger_template_edge]
         # Friction, torsion, hardening and step: the same scalars close every contact kernel's inputs.
         friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
                     sim.hardening_ratio, sim.dt]
         if differentiable:
-            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction)
+            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, search_in, contact_out, friction)
         else:
             # Every per-step accumulator; the last two, the penetration maxima, run over the whole trial.
             wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:-2], device=dev)
@@ -467,9 +469,9 @@ class TrialSimulator:
                 fc.eval_finger_samples, dim=(W, 2),
                 inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
                         self.world_stiffness, self.world_damping, buf_in.step, self.object_radius, *sdf_in,
-                        self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
-                        self.finger_group_radius, self.finger_tile_edge, self.finger_group_edge, buf_in.hand, buf_in.hand_vel,
-                        buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
+                        *search_in, self.finger_chunk_center, self.finger_chunk_radius, self.finger_group_center,
+                        self.finger_group_radius, self.finger_tile_edge, self.finger_group_edge, buf_in.hand,
+                        buf_in.hand_vel, buf_in.slide, buf_in.slide_vel, buf_in.finger_stick, buf_in.finger_twist,
                         buf_in.finger_stamp, buf_in.finger_entry_n, buf_in.finger_entry_p, buf_in.cone, *friction,
                         self.finger_contact_index, self.finger_contact_depth, self.finger_contact_normal,
                         self.finger_contact_point],
@@ -501,14 +503,15 @@ class TrialSimulator:
             device=dev,
         )
 
-    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, contact_out, friction) -> None:
+    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, search_in, contact_out,
+                       friction) -> None:
         """The contact of ``step`` with the one-sample-a-thread kernels (exact adjoints)."""
         fc, dev, W = self._fc, self.device, self.world_count
         cap, S = self._point_capacity, self.finger_sample_count
         if self.sim.edge_crossings:  # the edge-crossing search, which the fast kernel runs inline
             wp.launch(fc.find_edge_crossings, dim=(W, 2, len(self.finger_edge_samples)),
                       inputs=[state_in.body_q, self.world_object, self.world_design, *sdf_in[:6], *sdf_in[8:],
-                              buf_in.hand, buf_in.slide, self.finger_edge_samples],
+                              *search_in, buf_in.hand, buf_in.slide, self.finger_edge_samples],
                       outputs=[self.finger_crossing], device=dev)
         obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
                   self.point_normal, table]

@@ -19,12 +19,9 @@ import numpy as np
 sys.path.insert(0, "scripts")
 from replay_labels import report_inputs  # noqa: E402
 
+from wgripper.config import parse_overrides  # noqa: E402
 from wgripper.sim.trials import run_trials  # noqa: E402
 from wgripper.util import quiet_warp  # noqa: E402
-
-
-def value(v: str):
-    return int(v) if v.lstrip("+-").isdigit() else float(v)
 
 
 def stored(rep, fingers, engine, what="shake"):
@@ -41,7 +38,7 @@ def main() -> None:
     p.add_argument("--override", action="append", default=[])
     p.add_argument("--out", type=Path, required=True)
     a = p.parse_args()
-    over = {k: value(v) for k, v in (o.split("=") for o in a.override)}
+    over = parse_overrides(a.override)
     done = {}
     if a.out.exists():
         done = {(r["report"], r["fingers"]): r for r in map(json.loads, a.out.read_text().splitlines()) if r}
