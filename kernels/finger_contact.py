@@ -80,7 +80,7 @@ from wgripper.gripper.design import (
     PALM_SIZE,
 )
 
-from .finger_field import lookup_finger_field
+from .finger_field import finger_warp, is_warped, lookup_finger_field, unwarp_point, warp_moves, warp_normal
 from .object_sdf import BAND, sdf_covers, sdf_lookup, sdf_value
 
 PAD_HALF_WIDTH = wp.constant(FINGER_WIDTH * 0.5)
@@ -133,6 +133,7 @@ HOLD_END = wp.constant(2.00)
 @wp.func
 def finger_solid_depth(
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     design: int,
     finger: int,
     p: wp.vec3,
@@ -149,17 +150,32 @@ def finger_solid_depth(
     past the box's side is then held up by its tip face however deep the hand's 500 N press it, where
     the nearest face would soon be the inner face and the finger would slide down past the box (in
     MuJoCo it stops on the edge; docs/protocol.md, "Contact").
+
+    A warped finger (``design_warp`` not empty) is tested in the relief finger's frame: p is taken back through
+    the warp (``unwarp_point``), and the face's normal and depth forward (``warp_normal``: the normal J^-T n,
+    the depth over its length).
     """
     v = p[1] - hand[1]
     w = p[2] - (hand[2] - PAD_DROP)
-    if wp.abs(v) >= PAD_HALF_WIDTH or wp.abs(w) >= PAD_HALF_HEIGHT:
-        return float(0.0), wp.vec3(0.0), FACE_NONE
     sign = 1.0
     if finger == 1:
         sign = -1.0
     # a: the point's distance in front of the neutral inner face, toward the object.
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
     a = sign * (p[0] - face_x)
+    warped = is_warped(design_warp)
+    value = wp.vec3(0.0)
+    slope = wp.vec3(0.0)
+    if warped:
+        if wp.abs(w) >= PAD_HALF_HEIGHT:
+            return float(0.0), wp.vec3(0.0), FACE_NONE
+        value, slope = finger_warp(design_warp, design, finger, w)
+        warped = warp_moves(value, slope)
+        r = unwarp_point(value, wp.vec3(a, v, w))
+        a = r[0]
+        v = r[1]
+    if wp.abs(v) >= PAD_HALF_WIDTH or wp.abs(w) >= PAD_HALF_HEIGHT:
+        return float(0.0), wp.vec3(0.0), FACE_NONE
     if a <= -PAD_THICKNESS or a >= FIELD_REACH:
         return float(0.0), wp.vec3(0.0), FACE_NONE
     hf = lookup_finger_field(field_table, design, finger, v, w)
@@ -182,13 +198,26 @@ def finger_solid_depth(
             depth = d_side
         if d_tip < depth:
             face = FACE_TIP
+    d = d_inner
+    n = n_inner
     if face == FACE_BACK:
-        return d_back, wp.vec3(-sign, 0.0, 0.0), face
-    if face == FACE_SIDE:
-        return d_side, wp.vec3(0.0, wp.sign(v), 0.0), face
-    if face == FACE_TIP:
-        return d_tip, wp.vec3(0.0, 0.0, -1.0), face
-    return d_inner, n_inner, FACE_INNER
+        d = d_back
+        n = wp.vec3(-sign, 0.0, 0.0)
+    elif face == FACE_SIDE:
+        d = d_side
+        n = wp.vec3(0.0, wp.sign(v), 0.0)
+    elif face == FACE_TIP:
+        d = d_tip
+        n = wp.vec3(0.0, 0.0, -1.0)
+    else:
+        face = FACE_INNER
+    if warped:
+        # The warp acts in the finger frame (a toward the object): flip a's sign in and out for the right finger.
+        m = warp_normal(value, slope, v, wp.vec3(sign * n[0], n[1], n[2]))
+        scale = wp.length(m)
+        d = d / scale
+        n = wp.vec3(sign * m[0], m[1], m[2]) / scale
+    return d, n, face
 
 
 @wp.func
@@ -210,6 +239,7 @@ def palm_depth(p: wp.vec3, hand: wp.vec3):
 @wp.func
 def pair_depths(
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     design: int,
     p: wp.vec3,
     feature: bool,
@@ -232,8 +262,8 @@ def pair_depths(
     fl = FACE_NONE
     fr = FACE_NONE
     if feature:
-        dl, nl, fl = finger_solid_depth(field_table, design, 0, p, hand, slide, face_l)
-        dr, nr, fr = finger_solid_depth(field_table, design, 1, p, hand, slide, face_r)
+        dl, nl, fl = finger_solid_depth(field_table, design_warp, design, 0, p, hand, slide, face_l)
+        dr, nr, fr = finger_solid_depth(field_table, design_warp, design, 1, p, hand, slide, face_r)
     dp, np_ = palm_depth(p, hand)
     return wp.vec4(dl, dr, -p[2], dp), nl, nr, np_, fl, fr
 
@@ -264,10 +294,12 @@ def box_gap(q: wp.vec3, lo: wp.vec3, hi: wp.vec3):
 
 
 @wp.func
-def chunk_is_near(center: wp.vec3, radius: float, hand: wp.vec3, slide: float, reach: float, fingers: bool):
+def chunk_is_near(center: wp.vec3, radius: float, hand: wp.vec3, slide: float, reach: float, half_width: float,
+                  fingers: bool):
     """Whether a sphere (world centre [m], radius [m]) may touch the floor, the palm or (if ``fingers``:
     the chunk holds feature samples, the only ones tested against the fingers) a finger whose inner face
-    reaches at most ``reach`` [m] past its neutral plane."""
+    reaches at most ``reach`` [m] past its neutral plane and whose sides lie within ``half_width`` [m] of the
+    hand's axis."""
     if center[2] - radius < 0.0:
         return True
     q = center - hand
@@ -279,8 +311,8 @@ def chunk_is_near(center: wp.vec3, radius: float, hand: wp.vec3, slide: float, r
     inner = HALF_OPEN_GAP - slide - reach
     outer = HALF_OPEN_GAP - slide + PAD_THICKNESS
     qm = wp.vec3(wp.abs(q[0]), q[1], q[2] + PAD_DROP)
-    lo = wp.vec3(inner, -PAD_HALF_WIDTH, -PAD_HALF_HEIGHT)
-    hi = wp.vec3(outer, PAD_HALF_WIDTH, PAD_HALF_HEIGHT)
+    lo = wp.vec3(inner, -half_width, -PAD_HALF_HEIGHT)
+    hi = wp.vec3(outer, half_width, PAD_HALF_HEIGHT)
     return box_gap(qm, lo, hi) < radius
 
 
@@ -486,6 +518,7 @@ def eval_object_samples(
     world_stiffness: wp.array[float],
     world_damping: wp.array[float],
     world_finger_reach: wp.array[float],
+    world_finger_half_width: wp.array[float],
     world_step: wp.array[int],
     object_point_start: wp.array[int],
     object_point_count: wp.array[int],
@@ -497,6 +530,7 @@ def eval_object_samples(
     point_weight: wp.array[float],
     point_normal: wp.array[wp.vec3],
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
@@ -542,6 +576,8 @@ def eval_object_samples(
     body_q, body_qd: object pose and twist (body index = world), shape [world_count].
     world_stiffness / world_damping: pair stiffness k [N/m] and damping c [N s/m], shape [world_count].
     world_finger_reach: the furthest either finger of the world's design reaches toward the object [m].
+    world_finger_half_width: how far from the hand's axis either finger's sides reach along y [m].
+    design_warp: each design's warp [m], shape [design_count, 2, WARP_SIZE], or empty for relief fingers.
     world_step: steps taken so far (t = step dt at the start of this step), shape [world_count], int.
     object_chunk_start: first chunk of each object, shape [object_count]; chunk_center [m] (object
         frame) and chunk_radius [m] bound each chunk's samples, shape [total_chunks]; chunk_feature: 1
@@ -574,6 +610,7 @@ def eval_object_samples(
     hand = hand_pos[world]
     slide = finger_slide[world]
     reach = world_finger_reach[world]
+    half_width = world_finger_half_width[world]
     design = world_design[world]
     start = object_point_start[obj]
     step = world_step[world]
@@ -586,12 +623,12 @@ def eval_object_samples(
     for chunk in range((count + CHUNK - 1) / CHUNK):
         k_chunk = object_chunk_start[obj] + chunk
         if chunk_is_near(wp.transform_point(X, chunk_center[k_chunk]), chunk_radius[k_chunk], hand, slide, reach,
-                         chunk_feature[k_chunk] != 0):
+                         half_width, chunk_feature[k_chunk] != 0):
             for i in range(chunk * CHUNK, wp.min(chunk * CHUNK + CHUNK, count)):
                 p = wp.transform_point(X, point_position[start + i])
                 feature = wp.length_sq(point_normal[start + i]) < 0.5
                 fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
-                d, nl, nr, npalm, fl, fr = pair_depths(field_table, design, p, feature, hand, slide, fl_prev, fr_prev)
+                d, nl, nr, npalm, fl, fr = pair_depths(field_table, design_warp, design, p, feature, hand, slide, fl_prev, fr_prev)
                 dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
                 if dp[0] + dp[1] + dp[2] + dp[3] > 0.0:
                     a_p = dp * point_weight[start + i]
@@ -645,7 +682,7 @@ def eval_object_samples(
         v_p = v_com + wp.cross(omega, r)
         a = point_weight[j]
         fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
-        d, nl, nr, npalm, fl, fr = pair_depths(field_table, design, p, feature, hand, slide, fl_prev, fr_prev)
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, design_warp, design, p, feature, hand, slide, fl_prev, fr_prev)
         fresh = stamp_in[world, i] == step - 1
         for pair in range(PAIR_COUNT):
             depth = d[pair]
@@ -1425,6 +1462,7 @@ def tape_object_depth(
     point_weight: wp.array[float],
     point_normal: wp.array[wp.vec3],
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     hand_pos: wp.array[wp.vec3],
     finger_slide: wp.array[float],
     world_step: wp.array[int],
@@ -1443,7 +1481,7 @@ def tape_object_depth(
         p = wp.transform_point(body_q[world], point_position[j])
         feature = wp.length_sq(point_normal[j]) < 0.5
         fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, world_step[world])
-        d, nl, nr, npalm, fl, fr = pair_depths(field_table, world_design[world], p, feature, hand_pos[world],
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, design_warp, world_design[world], p, feature, hand_pos[world],
                                                finger_slide[world], fl_prev, fr_prev)
         dp = wp.vec4(wp.max(d[0], 0.0), wp.max(d[1], 0.0), wp.max(d[2], 0.0), wp.max(d[3], 0.0))
         a_p = dp * point_weight[j]
@@ -1471,6 +1509,7 @@ def tape_object_forces(
     point_weight: wp.array[float],
     point_normal: wp.array[wp.vec3],
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     hand_pos: wp.array[wp.vec3],
     hand_vel: wp.array[wp.vec3],
     finger_slide: wp.array[float],
@@ -1519,7 +1558,7 @@ def tape_object_forces(
         p = wp.transform_point(X, point_position[j])
         feature = wp.length_sq(point_normal[j]) < 0.5
         fl_prev, fr_prev = previous_faces(face_in, stamp_in, world, i, step)
-        d, nl, nr, npalm, fl, fr = pair_depths(field_table, world_design[world], p, feature, hand, slide,
+        d, nl, nr, npalm, fl, fr = pair_depths(field_table, design_warp, world_design[world], p, feature, hand, slide,
                                                fl_prev, fr_prev)
         depth = d[pair]
         s_new = wp.vec3(0.0)

@@ -6,7 +6,7 @@ them equal. Loops have constant bounds so Warp unrolls them and the adjoint is e
 
 import warp as wp
 
-from wgripper.gripper.design import FINGER_HEIGHT, FINGER_WIDTH, GRID_V, GRID_W
+from wgripper.gripper.design import BEND_TOP, FINGER_HEIGHT, FINGER_WIDTH, GRID_V, GRID_W, WARP_BEND, WARP_SIDE
 
 FIELD_WIDTH = wp.constant(FINGER_WIDTH)
 FIELD_HEIGHT = wp.constant(FINGER_HEIGHT)
@@ -138,3 +138,96 @@ def launch_tabulate(design_control: wp.array4d, field_table: wp.array4d) -> None
         outputs=[field_table],
         device=design_control.device,
     )
+
+
+# The warp of the whole finger solid (``wgripper.gripper.design.deform``, the warped design space): per design and
+# finger WARP_SIZE values [m], read by ``finger_warp``. A batch of relief designs passes an empty array
+# (shape [0, 2, WARP_SIZE]) and every function below is then skipped by its caller (``is_warped``), so relief
+# fingers take exactly the arithmetic they took before the warp existed.
+assert (WARP_SIDE, WARP_BEND) == (3, 2), "the Warp warp is written for 3 side and 2 bend controls"
+WARP_HEIGHT = wp.constant(FINGER_HEIGHT)
+WARP_BEND_SPAN = wp.constant(BEND_TOP + 0.5 * FINGER_HEIGHT)
+
+
+@wp.func
+def bernstein3(t: float):
+    """Degree-3 Bernstein basis at t in [0, 1]."""
+    s = 1.0 - t
+    return wp.vec4(s * s * s, 3.0 * t * s * s, 3.0 * t * t * s, t * t * t)
+
+
+@wp.func
+def bernstein3_dt(t: float):
+    """Derivative in t of the degree-3 Bernstein basis: 3 (B2_{i-1} - B2_i)."""
+    s = 1.0 - t
+    return wp.vec4(-3.0 * s * s, 3.0 * (s * s - 2.0 * t * s), 3.0 * (2.0 * t * s - t * t), 3.0 * t * t)
+
+
+@wp.func
+def is_warped(design_warp: wp.array3d[float]):
+    """Whether the batch's designs are warped (an empty warp array: relief fingers)."""
+    return design_warp.shape[0] > 0
+
+
+@wp.func
+def finger_warp(design_warp: wp.array3d[float], design: int, finger: int, w: float):
+    """((l, r, b) [m], their slopes in w) of one finger's warp at finger-local w [m] (``design.warp_profiles``)."""
+    t = wp.clamp(w / WARP_HEIGHT + 0.5, 0.0, 1.0)
+    bs = bernstein3(t)
+    ds = bernstein3_dt(t)
+    tb_raw = (w + 0.5 * WARP_HEIGHT) / WARP_BEND_SPAN
+    tb = wp.clamp(tb_raw, 0.0, 1.0)
+    bb = bernstein3(tb)
+    db = bernstein3_dt(tb)
+    value = wp.vec3(0.0)
+    slope = wp.vec3(0.0)
+    for i in range(3):
+        cl = design_warp[design, finger, i]
+        cr = design_warp[design, finger, 3 + i]
+        value += wp.vec3(bs[i] * cl, bs[i] * cr, 0.0)
+        slope += wp.vec3(ds[i] * cl, ds[i] * cr, 0.0) / WARP_HEIGHT
+    for i in range(2):
+        cb = design_warp[design, finger, 6 + i]
+        value += wp.vec3(0.0, 0.0, bb[i] * cb)
+        slope += wp.vec3(0.0, 0.0, db[i] * cb) / WARP_BEND_SPAN
+    if tb_raw < 0.0 or tb_raw > 1.0:
+        slope = wp.vec3(slope[0], slope[1], 0.0)
+    return value, slope
+
+
+@wp.func
+def warp_moves(value: wp.vec3, slope: wp.vec3):
+    """Whether a warp moves anything here: a zero warp is skipped, so that it is the relief finger exactly."""
+    return wp.length_sq(value) + wp.length_sq(slope) > 0.0
+
+
+@wp.func
+def warp_point(value: wp.vec3, q: wp.vec3):
+    """The warp of finger-frame point q = (a, v, w) of the relief finger, given ``finger_warp`` at q's w."""
+    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
+    return wp.vec3(q[0] + value[2], q[1] * scale + 0.5 * (value[1] - value[0]), q[2])
+
+
+@wp.func
+def unwarp_point(value: wp.vec3, q: wp.vec3):
+    """The relief finger's point that the warp takes to finger-frame point q (w is kept, so ``finger_warp`` at
+    q's own w gives the warp)."""
+    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
+    return wp.vec3(q[0] - value[2], (q[1] - 0.5 * (value[1] - value[0])) / scale, q[2])
+
+
+@wp.func
+def warp_normal(value: wp.vec3, slope: wp.vec3, v: float, n: wp.vec3):
+    """J^-T n: the warped solid's (unnormalised) outward normal where the relief finger's is n at reference v;
+    its length is the factor by which the warp shrinks distances along the normal."""
+    m_v = n[1] / (1.0 + (value[0] + value[1]) / FIELD_WIDTH)
+    m_w = n[2] - slope[2] * n[0] - (v * (slope[0] + slope[1]) / FIELD_WIDTH + 0.5 * (slope[1] - slope[0])) * m_v
+    return wp.vec3(n[0], m_v, m_w)
+
+
+@wp.func
+def warp_tangent(value: wp.vec3, slope: wp.vec3, v: float, t: wp.vec3):
+    """J t: the warp of a tangent t of the relief finger at reference v."""
+    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
+    shear = v * (slope[0] + slope[1]) / FIELD_WIDTH + 0.5 * (slope[1] - slope[0])
+    return wp.vec3(t[0] + slope[2] * t[2], scale * t[1] + shear * t[2], t[2])

@@ -14,7 +14,8 @@ import warp as wp
 
 from wgripper.gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH
 
-from .finger_field import lookup_finger_field
+from .finger_field import (finger_warp, is_warped, lookup_finger_field, unwarp_point, warp_moves, warp_normal, warp_point,
+                           warp_tangent)
 
 FACE_INNER = 0
 FACE_TIP = 1
@@ -31,6 +32,7 @@ THICKNESS = wp.constant(FINGER_THICKNESS)
 def place_finger_samples(
     # In:
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     template_face: wp.array[int],
     template_param: wp.array[wp.vec2],
     template_area: wp.array[float],
@@ -45,6 +47,9 @@ def place_finger_samples(
         ((v, w) [m] on the inner face and back, (v, lambda) on the tip, (lambda, w) on the sides, lambda in
         [0, 1] from back to inner face), shape [S]; template_area: the parameter cell's area [m^2] at
         neutral thickness, shape [S].
+    design_warp: each design's warp [m], shape [design_count, 2, WARP_SIZE], or empty for relief fingers: a
+        warped finger's samples are the relief finger's taken through the warp (``warp_point``), with the normal
+        J^-T n and the area scaled by det J |J^-T n| (Nanson's formula).
     sample_out: (a, v, w) [m], shape [design_count, 2, S]; normal_out: outward unit normal in the same
         frame; weight_out: area weight [cm^2].
     """
@@ -84,7 +89,18 @@ def place_finger_samples(
         a = -THICKNESS + prm[0] * (THICKNESS + hf[0])
         area = area * (THICKNESS + hf[0]) / THICKNESS
         n = wp.vec3(0.0, side, 0.0)
-    sample_out[design, finger, i] = wp.vec3(a, v, w)
+    q = wp.vec3(a, v, w)
+    value = wp.vec3(0.0)
+    slope = wp.vec3(0.0)
+    if is_warped(design_warp):
+        value, slope = finger_warp(design_warp, design, finger, w)
+    if warp_moves(value, slope):
+        m = warp_normal(value, slope, v, n)
+        scale = wp.length(m)
+        area = area * (1.0 + (value[0] + value[1]) / (2.0 * HALF_W)) * scale
+        n = m / scale
+        q = warp_point(value, q)
+    sample_out[design, finger, i] = q
     normal_out[design, finger, i] = n
     weight_out[design, finger, i] = area * 1.0e4
 
@@ -100,6 +116,7 @@ that meet objects, on the edge where the inner face meets the fingertip, or wher
 def place_finger_edges(
     # In:
     field_table: wp.array4d[wp.vec3],
+    design_warp: wp.array3d[float],
     template_edge: wp.array[int],
     sample: wp.array3d[wp.vec3],
     reach: float,
@@ -116,12 +133,21 @@ def place_finger_edges(
         written); normal_in_out / normal_edge_out: the outward unit normals of the two faces that meet there
         (the inner face, and the fingertip or the side); range_out: the stretch (s_lo, s_hi) [m] of the edge line
         q + s t the sample stands for, within ``reach`` [m] (half the sample spacing) and the finger's extent.
+    A warped finger's edge is the relief finger's taken through the warp (``design_warp``, as
+    ``place_finger_samples``): tangent J t, normals J^-T n, the range scaled by |J t|.
     """
     design, finger, i = wp.tid()
     kind = template_edge[i]
     if kind == EDGE_NONE:
         return
     q = sample[design, finger, i]
+    warped = is_warped(design_warp)
+    value = wp.vec3(0.0)
+    slope = wp.vec3(0.0)
+    if warped:
+        value, slope = finger_warp(design_warp, design, finger, q[2])
+        warped = warp_moves(value, slope)
+        q = unwarp_point(value, q)
     hf = lookup_finger_field(field_table, design, finger, q[1], q[2])
     n_in = wp.normalize(wp.vec3(1.0, -hf[1], -hf[2]))
     if kind == EDGE_TIP:
@@ -134,6 +160,14 @@ def place_finger_edges(
         n_edge = wp.vec3(0.0, wp.sign(q[1]), 0.0)
         lo = wp.max(-reach, (-HALF_H - q[2]) / t[2])
         hi = wp.min(reach, (HALF_H - q[2]) / t[2])
+    if warped:
+        jt = warp_tangent(value, slope, q[1], t)
+        stretch = wp.length(jt)
+        t = jt / stretch
+        lo = lo * stretch
+        hi = hi * stretch
+        n_in = wp.normalize(warp_normal(value, slope, q[1], n_in))
+        n_edge = wp.normalize(warp_normal(value, slope, q[1], n_edge))
     tangent_out[design, finger, i] = t
     normal_in_out[design, finger, i] = n_in
     normal_edge_out[design, finger, i] = n_edge

@@ -7,6 +7,7 @@ Examples:
     python scripts/bench_trials.py --preset bench --dataset mugs --trials 256 --json
     python scripts/bench_trials.py --preset bench --grip-force 1.5 --trials 160 --json
     python scripts/bench_trials.py --preset bench --trials 256 --mujoco --json
+    python scripts/bench_trials.py --preset bench --trials 256 --design runs/s25/adversarial-warped-s0 --json
 
 Timing excludes kernel compilation and model building (a warm-up batch runs first, as in a design run
 where both happen once per process). With --processes P, P worker processes each run trials/P trials
@@ -76,14 +77,24 @@ def _digest(res) -> str:
     return hashlib.sha1(res.final_position.tobytes() + res.final_quat.tobytes()).hexdigest()[:12]
 
 
+def _design(args):
+    """(design vector, its space): --design's file, else the flat fingers."""
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.gripper.io import load_design
+
+    if args.design is None:
+        return DesignSpace().neutral, DesignSpace()
+    return load_design(args.design)
+
+
 def _run_once(args, objects, trials_total: int, seed: int, device: str | None):
     import numpy as np
 
-    from wgripper.gripper.design import DesignSpace
     from wgripper.sim.trials import run_trials
 
     per_object = max(1, trials_total // len(objects))
-    return run_trials(DesignSpace().neutral, objects, per_object, args.difficulty, _preset(args), seed=seed,
+    u, space = _design(args)
+    return run_trials(u, objects, per_object, args.difficulty, _preset(args), seed=seed, design_space=space,
                       device=device), np
 
 
@@ -218,6 +229,8 @@ def main(argv=None) -> int:
     p.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
                    help="a TrialConfig / SimConfig field of the preset, e.g. edge_crossings=0 (repeatable)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--design", default=None, help="a design file (or run directory) to time instead of the flat "
+                   "fingers, of either design space (default: flat fingers)")
     p.add_argument("--device", default=None, help="Warp device, e.g. cpu or cuda:0")
     p.add_argument("--sweep", default=None, help="comma-separated world counts, each in a fresh process")
     p.add_argument("--json", action="store_true", help="print one JSON object (always JSON; kept for clarity)")
@@ -236,7 +249,7 @@ def main(argv=None) -> int:
         "machine": f"{platform.machine()} {platform.processor() or ''} {mp.cpu_count()} cores".strip(),
         "device": args.device or "cpu",
         "preset": args.preset, "dataset": args.dataset, "grip_force": args.grip_force, "overrides": args.override,
-        "processes": args.processes, "repeat": args.repeat, "opt_level": args.opt_level,
+        "processes": args.processes, "repeat": args.repeat, "opt_level": args.opt_level, "design": args.design,
     }
     if args.sweep:
         rows = []
@@ -249,6 +262,8 @@ def main(argv=None) -> int:
                 cmd += ["--opt-level", str(args.opt_level)]
             for item in args.override:
                 cmd += ["--override", item]
+            if args.design:
+                cmd += ["--design", args.design]
             out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
             r = json.loads(out)
             rows.append({k: r[k] for k in ("world_count", "trials_per_s", "trials_per_s_runs", "peak_rss_mb", "grasp", "shake")})

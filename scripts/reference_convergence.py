@@ -50,10 +50,11 @@ def row(rep: dict, fingers: str, dts: list[float], nudge: float, log) -> dict:
     log(f"wgripper {time.perf_counter() - t0:.0f} s")
     geometries = [object_geometry(o) for o in objs]
     control = space.to_control(u)
+    warp = space.to_warp(u) if space.warped else None
     mj = {}
     for dt in dts:
         t0 = time.perf_counter()
-        r = run_mujoco_trials(objs, scenario, control, preset, geometries=geometries, dt=dt)
+        r = run_mujoco_trials(objs, scenario, control, preset, geometries=geometries, dt=dt, warp=warp)
         mj[dt] = (r.grasp, r.shake, r.unstable)
         log(f"mujoco dt={dt:g} {time.perf_counter() - t0:.0f} s")
     fine = mj[min(dts)]
@@ -68,7 +69,7 @@ def row(rep: dict, fingers: str, dts: list[float], nudge: float, log) -> dict:
     out["_finest_labels"] = (fine[0], fine[1])
     if nudge > 0:
         t0 = time.perf_counter()
-        r = run_mujoco_trials(objs, nudge_scenario(scenario, nudge, 0.1, int(rep["seed"])), control, preset,
+        r = run_mujoco_trials(objs, nudge_scenario(scenario, nudge, 0.1, int(rep["seed"])), control, preset, warp=warp,
                               geometries=geometries, dt=min(dts))
         out["finest_dt_nudged_self_agreement"] = _agree((r.grasp, r.shake), fine)
         log(f"mujoco nudged {time.perf_counter() - t0:.0f} s")

@@ -60,10 +60,11 @@ def replay(rep: dict, fingers: str, objects: list[str] | None, variants: list[di
           "sink_mm": _sink_mm(traj["time"], traj["body_q"][:, 0, ..., :3] - traj["hand"][:, 0], ours.grasp[0])}
     geometries = [object_geometry(o) for o in objs]
     control = space.to_control(u)
+    warp = space.to_warp(u) if space.warped else None
     rows, ref = [], None
     for v in [{}] + variants:
         dt = v.get("dt", DT)
-        r = run_mujoco_trials(objs, scenario, control, preset, geometries=geometries,
+        r = run_mujoco_trials(objs, scenario, control, preset, geometries=geometries, warp=warp,
                               record_every=max(1, int(round(0.01 / dt))), **v)
         t = r.info["trajectory"]
         row = {"settings": v or "reference", "grasp": float(r.grasp.mean()), "shake": float(r.shake.mean()),

@@ -56,10 +56,12 @@ def replay_row(rep: dict, fingers: str, max_objects: int | None, bullet_kw: dict
     ours = run_trials(u, objs, trials, float(rep["difficulty"]), preset, scenario=scenario, design_space=space)
     wg_s = time.perf_counter() - t0
     control = space.to_control(u)
+    warp = space.to_warp(u) if space.warped else None
     t0 = time.perf_counter()
     if nudge > 0:  # Bullet alone on moved poses: its agreement with itself (compare with a row made without)
         scenario = nudge_scenario(scenario, nudge, 0.1)
-    bt = run_bullet_trials(objs, scenario, control, preset, geometries=[object_geometry(o) for o in objs], **bullet_kw)
+    bt = run_bullet_trials(objs, scenario, control, preset, geometries=[object_geometry(o) for o in objs], warp=warp,
+                           **bullet_kw)
     labels = {"wgripper": (ours.grasp[0], ours.shake[0]), "mujoco": (mg, ms), "bullet": (bt.grasp, bt.shake)}
     agreement = {}
     for i, a in enumerate(ENGINES):

@@ -60,7 +60,8 @@ def trace(run: Path, fingers: str, trials: int) -> dict:
     scenario = make_scenario(objects, trials, preset.trial, D, seed)
     ours = run_trials(u[None], objects, trials, D, preset, seed=seed, design_space=space, record_every=10,
                       scenario=scenario)
-    ref = run_mujoco_trials(objects, scenario, space.to_control(u), preset, record_every=10)
+    ref = run_mujoco_trials(objects, scenario, space.to_control(u), preset, record_every=10,
+                            warp=space.to_warp(u) if space.warped else None)
     tw, tm = ours.info["trajectory"], ref.info["trajectory"]
     kw = dict(pinch_drop=FINGER_DROP, shake_radius=preset.trial.shake_radius)
     # How far each object turned in the hand from the grasp test: at the end and at most, per engine.

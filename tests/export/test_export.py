@@ -79,3 +79,36 @@ def test_unknown_mount_and_format(tmp_path):
         export_design(SPACE.neutral, SPACE, tmp_path, mount="nope")
     with pytest.raises(ValueError, match="format"):
         export_design(SPACE.neutral, SPACE, tmp_path, formats=("step",))
+
+
+def test_warped_fingers_export_watertight_with_their_warp(tmp_path):
+    """A warped design's solids pass every check with every mount; its widened sides add the volume the warp says;
+    the relief mesh of the same design fails the deviation check against the warp."""
+    from wgripper.export.checks import run_checks
+    from wgripper.gripper.design import WARP_SIDE, DesignSpace as Space
+
+    warped = Space(warped=True)
+    u = warped.neutral.copy()
+    u[:50] = _designed(2)
+    u[50 + WARP_SIDE:50 + 2 * WARP_SIDE] = 0.75  # the left finger's +v side 10 mm out (below its top)
+    u[50 + 6] = 1.0  # its tip curls 15 mm in
+    for mount in MOUNTS:
+        report = export_design(u, warped, tmp_path / mount, mount=mount)
+        assert report["pass"], (mount, report)
+        assert report["design_space"]["kind"] == "warped-heightfield"
+    relief = export_design(u[:50], SPACE, tmp_path / "relief")
+    mesh = trimesh.load(tmp_path / "generic-plate" / "design_left.stl", force="mesh")
+    assert mesh.is_watertight
+    # The warp stretches each cross-section by det J = 1 + sigma(w): the body grows by the integral of sigma(w)
+    # times the cross-section's area (thickness 20 mm + h over the pad's width), over the height.
+    from wgripper.gripper.design import FINGER_THICKNESS, FINGER_WIDTH, field, pad_grid, warp_profiles
+
+    V, W = pad_grid(0.0005)
+    sigma = sum(warp_profiles(warped.to_warp(u)[0], W)[:2]) / FINGER_WIDTH
+    thick = FINGER_THICKNESS + field(warped.to_control(u)[0], V, W)[0]
+    expected = float((sigma * thick).sum() * 0.0005 ** 2 * 1e9)
+    grown = mesh.volume - relief["left"]["volume_mm3"]["value"]
+    assert grown == pytest.approx(expected, rel=0.02)
+    left_relief = build_fingers(u[:50], SPACE, MOUNTS["generic-plate"])
+    bad = run_checks(left_relief[0], left_relief[1], warped.to_control(u), MOUNTS["generic-plate"], warped.to_warp(u))
+    assert not bad["left"]["inner_surface_deviation_mm"]["pass"]

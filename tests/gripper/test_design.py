@@ -75,3 +75,41 @@ def test_design_space_record_round_trips_and_refuses_another_space(tmp_path):
     save_design(tmp_path / "d.json", u, m)
     v, space = load_design(tmp_path / "d.json")
     assert space == m and np.allclose(v, u)
+
+
+def test_warped_space_records_expands_and_refuses_other_warps(tmp_path):
+    from wgripper.gripper.design import WARP_SIZE
+
+    for mirrored in (False, True):
+        space = DesignSpace(mirrored=mirrored, warped=True)
+        assert space.size == (25 + WARP_SIZE) * (1 if mirrored else 2)
+        assert DesignSpace.from_description(space.describe()) == space
+        assert not space.to_warp(space.neutral).any()
+        np.testing.assert_array_equal(space.to_control(space.neutral), DesignSpace().to_control(DesignSpace().neutral))
+    desc = DesignSpace(warped=True).describe()
+    assert desc["kind"] == "warped-heightfield"
+    with pytest.raises(ValueError, match="warp"):
+        DesignSpace.from_description({**desc, "warp": {**desc["warp"], "bend_range_m": [0.0, 0.03]}})
+    with pytest.raises(ValueError, match="kind"):
+        DesignSpace.from_description({**desc, "kind": "free-form"})
+    # A mirrored warped design is the two-finger warped design with both halves equal.
+    m, two = DesignSpace(mirrored=True, warped=True), DesignSpace(warped=True)
+    u = np.random.default_rng(0).uniform(size=m.size)
+    np.testing.assert_array_equal(two.to_warp(m.expand(u)), m.to_warp(u))
+    np.testing.assert_array_equal(two.to_control(m.expand(u)), m.to_control(u))
+    with pytest.raises(ValueError, match="warp values"):
+        two.validate(np.zeros(50))
+    save_design(tmp_path / "w.json", u, m)
+    got, space = load_design(tmp_path / "w.json")
+    assert space == m and np.allclose(got, u)
+
+
+def test_torch_warp_matches_numpy_and_differentiates():
+    import torch
+
+    space = DesignSpace(warped=True)
+    u = np.random.default_rng(1).uniform(size=space.size)
+    ut = torch.tensor(u, requires_grad=True)
+    np.testing.assert_allclose(space.to_warp(ut).detach().numpy(), space.to_warp(u), atol=1e-12)
+    space.to_warp(ut).sum().backward()
+    assert ut.grad[:50].abs().sum() == 0 and (ut.grad[50:] > 0).all()

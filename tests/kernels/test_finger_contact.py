@@ -265,20 +265,22 @@ def test_fingers_stop_where_their_inner_faces_meet():
     assert sim.buffers[out].slide.numpy()[0] == pytest.approx(limit[1], abs=1e-6)
 
 
-@pytest.mark.parametrize("edge_crossings", [0, 1])
-def test_fast_and_taped_contact_kernels_agree(bench, edge_crossings):
-    """One step from the same mid-grasp state through both kernel variants: the same forces."""
+@pytest.mark.parametrize("edge_crossings, warped", [(0, False), (1, False), (0, True)])
+def test_fast_and_taped_contact_kernels_agree(bench, edge_crossings, warped):
+    """One step from the same mid-grasp state through both kernel variants: the same forces (also for fingers of
+    the warped space, whose object samples are taken back through the warp)."""
     preset = get_preset("design", edge_crossings=edge_crossings)
-    space = DesignSpace()
+    space = DesignSpace(warped=warped)
     rng = np.random.default_rng(3)
-    designs = np.clip(space.neutral + rng.normal(0, 0.08, (2, space.size)), 0, 1)
+    designs = np.clip(space.neutral + rng.normal(0, 0.15 if warped else 0.08, (2, space.size)), 0, 1)
     objs = bench.objects
     layout = WorldLayout(2, len(objs), 2)
     scenario = make_scenario(objs, 2, preset.trial, 0.5, 1)
     d, o, t = layout.decode()
     W = layout.world_count
     sim = TrialSimulator(W, preset.sim, "cpu")
-    sim.load(d, o, t, objs, space.to_control(designs), scenario, preset.trial)
+    sim.load(d, o, t, objs, space.to_control(designs), scenario, preset.trial,
+             space.to_warp(designs) if warped else None)
     a = sim.advance(int(round(1.5 / preset.sim.dt)))
     results = []
     for differentiable in (False, True):

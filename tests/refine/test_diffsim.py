@@ -84,3 +84,45 @@ def test_bad_window_and_horizon(bench):
         ShortHorizonSim(bench.objects[:1], 1, 0.0, window="later")
     with pytest.raises(ValueError, match="horizon"):
         ShortHorizonSim(bench.objects[:1], 1, 0.0, horizon=0)
+
+
+def test_the_diffsim_objective_refuses_a_warped_space():
+    with pytest.raises(ValueError, match="warped"):
+        DiffSimObjective(None, DesignSpace(warped=True))
+
+
+@pytest.mark.xfail(strict=True, reason="measured in session 25: the objective is discontinuous in the warp, so "
+                   "no tape can match its differences. An object sample that came into a finger through its tip keeps "
+                   "the tip's depth (the kept-face rule of contact v3.x) up to the finger's side, where it drops to "
+                   "nothing; the side offsets move that side, and samples crossing it jump. On this design one step's "
+                   "contact wrench in the tip's side offset has central differences of -55e3, -8.7e3 and -100e3 at h = "
+                   "5e-6, 2e-5 and 1e-4 against the tape's 5.7e3, while the mid-height offsets agree to 0.1%. The "
+                   "kernels' own adjoints in the warp are exact (tests/kernels/test_finger_warp.py)")
+def test_gradient_in_the_warp_matches_finite_differences(bench):
+    """The warped space's largest warp sensitivities in the same window as the relief's check above, through
+    ``ShortHorizonSim.run(warp=...)``: the tip's side offsets and bend of both fingers."""
+    short_sim = _short_sim(bench, {"contact_stiffness": 1.0e5, "grip_force": 8.8})
+    space = DesignSpace(warped=True)
+    rng = np.random.default_rng(3)
+    u = space.neutral.copy()
+    u[:50] = np.clip(u[:50] + rng.normal(0, 0.05, 50), 0.05, 0.95)
+    u[50:] = np.clip(u[50:] + rng.uniform(0.05, 0.15, 16), 0.05, 0.95)  # away from the zero warp and the bounds
+    control = torch.tensor(space.to_control(u[None]), dtype=torch.float32)
+    warp = torch.tensor(space.to_warp(u[None]), dtype=torch.float32, requires_grad=True)
+    SlipSurrogate.apply(control, short_sim, warp).backward()
+    coefs = [(0, 0), (0, 6), (1, 0)]  # (finger, warp value): the tips' -v side offsets and the left tip's bend
+    grad = np.array([float(warp.grad[0, f, k]) for f, k in coefs])
+    c0, g0 = control.numpy(), warp.detach().numpy()
+    h = 3e-4 * 0.02  # 3e-4 of a side offset's range [m]
+    fd = []
+    for f, k in coefs:
+        vals = []
+        for s in (1, -1):
+            g = g0.copy()
+            g[0, f, k] += s * h
+            vals.append(short_sim.run(wp.array(c0, dtype=float), with_grad=False, prefix=c0,
+                                      warp=wp.array(g, dtype=float), warp_prefix=g0)[0])
+        fd.append((vals[0] - vals[1]) / (2 * h))
+    fd = np.array(fd)
+    cosine = grad @ fd / (np.linalg.norm(grad) * np.linalg.norm(fd))
+    assert cosine >= 0.99 and np.linalg.norm(grad - fd) <= 0.05 * np.linalg.norm(fd), (grad, fd)

@@ -118,6 +118,29 @@ def test_mirrored_design_run_end_to_end(tmp_path, capsys):
     np.testing.assert_array_equal(logged[:, :25], logged[:, 25:])
 
 
+def test_warped_design_run_end_to_end_and_what_refuses_it(tmp_path):
+    from wgripper.gripper.design import WARP_SIZE
+    from wgripper.learn.data import DatasetConfig, generate_dataset
+
+    cfg = dataclasses.replace(CFG, search=dataclasses.replace(BUDGETS["tiny"], generations=1, warped=True))
+    summary = run_design(cfg, tmp_path / "w")
+    best = json.loads((tmp_path / "w" / "best_design.json").read_text())
+    assert len(best["design"]) == 2 * (25 + WARP_SIZE) and best["design_space"]["kind"] == "warped-heightfield"
+    assert summary["design_space"]["kind"] == "warped-heightfield" and summary["fingers"]["checks_pass"]
+    assert DesignRunConfig.from_toml(tmp_path / "w" / "config.toml") == cfg
+    # A relief config does not take the warped run's record, the learned model's methods refuse the space, and a
+    # GEN dataset (relief designs) refuses the run.
+    text = (tmp_path / "w" / "config.toml").read_text().replace("warped = true", "warped = false")
+    (tmp_path / "relief.toml").write_text(text)
+    with pytest.raises(ValueError, match="contradicts"):
+        DesignRunConfig.from_toml(tmp_path / "relief.toml")
+    with pytest.raises(ValueError, match="relief space"):
+        dataclasses.replace(cfg, method="gen", curriculum=dataclasses.replace(cfg.curriculum, enabled=False))
+    with pytest.raises(ValueError, match="warped"):
+        generate_dataset(DatasetConfig(families=("boxes",), designs=2, objects_per_family=5, workers=1),
+                         tmp_path / "d", runs=[tmp_path / "w"])
+
+
 def test_bad_input_fails_before_simulation(tmp_path):
     with pytest.raises(ValueError, match="unknown dataset"):
         run_design(DesignRunConfig(dataset="nope", workers=1), tmp_path / "x")

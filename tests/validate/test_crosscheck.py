@@ -123,6 +123,28 @@ def test_crosscheck_with_the_second_reference(bench):
     assert rep["consensus"]["flat"]["grasp"] == {"trials": 2, "consensus": 1.0, "agreement": 1.0}
 
 
+def test_crosscheck_replays_a_warped_design_warped_in_both_references(bench):
+    """A warped design's fingers reach MuJoCo and Bullet warped (their pieces follow the warp: more of them than the
+    relief's), and the report records the space."""
+    pytest.importorskip("mujoco")
+    pytest.importorskip("pybullet")
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.validate.crosscheck import crosscheck
+
+    space = DesignSpace(warped=True)
+    u = space.neutral.copy()
+    u[50 + 6] = 1.0  # the left tip curls 15 mm in
+    rep = crosscheck(bench.objects[:1], u, 1, "design", difficulty=0.0, seed=0, resamples=100, space=space,
+                     bullet=True)
+    assert rep["design_space"]["kind"] == "warped-heightfield"
+    # Flat fingers are one box each; the warped left finger is cut into pieces within the field tolerance, the
+    # unwarped right one stays a box.
+    assert rep["finger_pieces"]["flat"]["pieces"] == [1, 1]
+    left, right = rep["finger_pieces"]["designed"]["pieces"]
+    assert left > 1 and right == 1 and rep["finger_pieces"]["designed"]["max_deviation_mm"] <= 0.5
+    assert rep["success"]["mujoco"]["designed"]["trials"] == 1 and rep["bullet"]["engine"] == "bullet"
+
+
 def test_consensus_agreement_judges_only_where_the_references_agree():
     from wgripper.validate.crosscheck import consensus_agreement
 

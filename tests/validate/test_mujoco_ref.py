@@ -310,3 +310,52 @@ def test_a_box_sliding_on_the_floor_stays_on_it_at_the_reference_step():
     # contact's own depth (about 0.4 mm at 15 N).
     assert _sliding_box_lift(mr.DT) < 0.35
     assert _sliding_box_lift(0.002) > 5.0  # the check can fail: at the old 2 ms step the box flies
+
+
+def _union_distance(pieces, pts, inward):
+    """For each point [k, 3] (canonical frame), min over pieces of the largest signed plane distance: 0 on the
+    union's surface, < 0 inside, > 0 outside."""
+    best = np.full(len(pts), np.inf)
+    for p in pieces:
+        eq = ConvexHull(p * np.array([inward, 1.0, 1.0])).equations
+        best = np.minimum(best, (pts @ eq[:, :3].T + eq[:, 3]).max(1))
+    return best
+
+
+def test_warped_pieces_are_the_simulated_warped_finger():
+    """The MuJoCo pieces of a warped design lie on its warped inner face, back and sides (``design.deform``, the
+    map the simulation's samples go through) to the field tolerance, and keep the mount's top in place."""
+    from wgripper.gripper.design import deform
+
+    space = DesignSpace(warped=True)
+    u = np.clip(space.neutral + np.random.default_rng(7).normal(0.0, 0.25, space.size), 0.0, 1.0)
+    control, warp = space.to_control(u), space.to_warp(u)
+    assert np.ptp(warp) > 0.005
+    rng = np.random.default_rng(8)
+    v = rng.uniform(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, 2000)
+    w = rng.uniform(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, 2000)
+    lam = rng.uniform(0.0, 1.0, 2000)
+    for finger, inward in ((0, 1.0), (1, -1.0)):
+        fp = mr.finger_pieces(control[finger], finger, warp=warp[finger])
+        assert fp.max_deviation <= mr.FIELD_TOLERANCE
+        h = field(control[finger], v, w)[0]
+        faces = {"inner": (h, v), "back": (np.full_like(v, -FINGER_THICKNESS), v),
+                 "side": (-FINGER_THICKNESS + lam * (FINGER_THICKNESS + field(control[finger], np.sign(v) * FINGER_WIDTH / 2, w)[0]),
+                          np.sign(v) * FINGER_WIDTH / 2)}
+        for name, (a, vv) in faces.items():
+            a2, v2, w2 = deform(warp[finger], a, vv, w)
+            pts = np.stack([a2 + FINGER_THICKNESS / 2, v2, w2], 1)
+            d = _union_distance(fp.pieces, pts, inward)
+            assert np.abs(d).max() <= mr.FIELD_TOLERANCE + 1e-6, name
+        # The warp leaves the finger's top (where the mount sits) in place.
+        top = np.concatenate(fp.pieces)[:, 2].max()
+        assert top == pytest.approx(FINGER_HEIGHT / 2)
+
+
+def test_a_zero_warp_gives_the_relief_pieces():
+    control = SPACE.to_control(np.random.default_rng(3).uniform(0.0, 1.0, SPACE.size))
+    relief = mr.finger_pieces(control[0], 0)
+    warped = mr.finger_pieces(control[0], 0, warp=np.zeros(8))
+    assert warped.count == relief.count
+    for a, b in zip(relief.pieces, warped.pieces):
+        np.testing.assert_array_equal(a, b)

@@ -13,6 +13,9 @@ is the gripper's rotated 180 degrees about z, so its pad coordinate is v = -y.
 The finger body is the neutral box whose inner face is the field h(v, w) of ``gripper.design.field``
 (the very function the simulation's field table is built from), sampled on a 0.5 mm grid and closed into
 a watertight heightfield solid; manifold3d unions it with the mount's plate or boss and cuts the holes.
+A design of the warped space takes every vertex of that solid through its warp (``gripper.design.deform``,
+the map the simulation uses); the warp is one to one and affine along x, so the solid stays watertight and
+its side walls exact, and it leaves the top and the mounts' faces where they are.
 How each vendor's frame maps to this one is in ``MOUNTS`` and docs/export.md ("Mounts").
 """
 
@@ -24,7 +27,8 @@ import numpy as np
 import trimesh
 from manifold3d import CrossSection, Manifold, Mesh
 
-from ..gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, H_MAX, DesignSpace, field
+from ..gripper.design import (BEND_RANGE, FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, H_MAX, SIDE_RANGE, DesignSpace,
+                              deform, field, warp_profiles)
 
 MM = 1000.0
 BODY_BACK_MM = -FINGER_THICKNESS * MM / 2
@@ -135,6 +139,21 @@ MOUNTS: dict[str, MountPreset] = {
 }
 
 
+def pad_surface_mm(control: np.ndarray, finger: int, resolution_mm: float = 0.5, warp: np.ndarray | None = None):
+    """One finger's inner face and back on a grid of its own frame [mm]: (Y, Z, X, X_back), each [ny, nz]. For a
+    relief finger Y, Z are the regular pad grid and X_back the plane x = -10; a warped finger (``warp`` [m],
+    shape [2, WARP_SIZE]) takes the grid's points through its warp (Y and both X move, Z stays)."""
+    Y, Z, X = pad_field_mm(control, finger, resolution_mm)
+    back = np.full_like(X, BODY_BACK_MM)
+    if warp is None or not np.any(warp[finger]):
+        return Y, Z, X, back
+    mirror = 1.0 if finger == 0 else -1.0
+    v, w = mirror * Y / MM, (Z + FINGER_HEIGHT * MM / 2) / MM
+    a, v2, _ = deform(warp[finger], (X - INNER_FACE_MM) / MM, v, w)
+    bend = warp_profiles(warp[finger], w)[2]
+    return mirror * v2 * MM, Z, INNER_FACE_MM + a * MM, back + bend * MM
+
+
 def pad_field_mm(control: np.ndarray, finger: int, resolution_mm: float = 0.5):
     """Inner-face x [mm] of one finger on a (y, z) grid of its own frame; returns (Y, Z, X), each [ny, nz]."""
     ny = int(round(FINGER_WIDTH * MM / resolution_mm)) + 1
@@ -148,12 +167,14 @@ def pad_field_mm(control: np.ndarray, finger: int, resolution_mm: float = 0.5):
     return Y, Z, INNER_FACE_MM + h * MM
 
 
-def heightfield_solid(Y: np.ndarray, Z: np.ndarray, X: np.ndarray, back: float = BODY_BACK_MM) -> trimesh.Trimesh:
-    """Closed solid between the plane x = back and the surface x = X(y, z) over a rectangular grid."""
+def heightfield_solid(Y: np.ndarray, Z: np.ndarray, X: np.ndarray, back: float | np.ndarray = BODY_BACK_MM
+                      ) -> trimesh.Trimesh:
+    """Closed solid between the back x = back (a plane, or a surface on the same grid) and the surface
+    x = X(y, z) over a grid (regular, or a warped one whose rows stay ordered)."""
     ny, nz = X.shape
     idx = np.arange(ny * nz).reshape(ny, nz)
     front = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
-    rear = np.stack([np.full(ny * nz, back), Y.ravel(), Z.ravel()], 1)
+    rear = np.stack([np.broadcast_to(back, X.shape).ravel(), Y.ravel(), Z.ravel()], 1)
     verts = np.concatenate([front, rear])
     off = ny * nz
     a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
@@ -227,10 +248,12 @@ def mount_holes(mount: MountPreset) -> Manifold | None:
     return holes
 
 
-def finger_solid(control: np.ndarray, finger: int, mount: MountPreset, resolution_mm: float = 0.5) -> trimesh.Trimesh:
-    """One finger (0 left, 1 right) with its mount, in mm in the finger frame."""
-    Y, Z, X = pad_field_mm(control, finger, resolution_mm)
-    solid = to_manifold(heightfield_solid(Y, Z, X))
+def finger_solid(control: np.ndarray, finger: int, mount: MountPreset, resolution_mm: float = 0.5,
+                 warp: np.ndarray | None = None) -> trimesh.Trimesh:
+    """One finger (0 left, 1 right) with its mount, in mm in the finger frame (``warp``: a warped design's, [m],
+    shape [2, WARP_SIZE])."""
+    Y, Z, X, back = pad_surface_mm(control, finger, resolution_mm, warp)
+    solid = to_manifold(heightfield_solid(Y, Z, X, back))
     plate = mount_plate(mount)
     if plate is not None:
         # A slab 0.25 mm into both the body and the plate, so that the union is one solid and not two that
@@ -249,15 +272,21 @@ def finger_solid(control: np.ndarray, finger: int, mount: MountPreset, resolutio
 
 
 def build_fingers(u: np.ndarray, space: DesignSpace, mount: MountPreset, resolution_mm: float = 0.5):
-    """Both finger solids of design ``u``: (left, right, control [2, 5, 5] m)."""
+    """Both finger solids of design ``u``: (left, right, control [2, 5, 5] m); a warped design's warp is
+    ``space.to_warp(u)``."""
     control = space.to_control(u)
-    return finger_solid(control, 0, mount, resolution_mm), finger_solid(control, 1, mount, resolution_mm), control
+    warp = space.to_warp(u) if space.warped else None
+    return (finger_solid(control, 0, mount, resolution_mm, warp), finger_solid(control, 1, mount, resolution_mm, warp),
+            control)
 
 
-def envelope(mount: MountPreset) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) corners of the design envelope of one finger with this mount [mm]."""
-    lo = np.array([BODY_BACK_MM, -FINGER_WIDTH * MM / 2, -FINGER_HEIGHT * MM])
-    hi = np.array([INNER_FACE_MM + H_MAX * MM, FINGER_WIDTH * MM / 2, 0.0])
+def envelope(mount: MountPreset, warped: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) corners of the design envelope of one finger with this mount [mm]; ``warped``: of the
+    warped space, whose sides reach SIDE_RANGE further out and whose tip bends BEND_RANGE further in."""
+    side = SIDE_RANGE[1] * MM if warped else 0.0
+    lo = np.array([BODY_BACK_MM, -FINGER_WIDTH * MM / 2 - side, -FINGER_HEIGHT * MM])
+    hi = np.array([INNER_FACE_MM + (H_MAX + (BEND_RANGE[1] if warped else 0.0)) * MM, FINGER_WIDTH * MM / 2 + side,
+                   0.0])
     if mount.face == "top":
         (x0, x1), (y0, y1) = mount.outline
         lo = np.minimum(lo, [x0, y0, 0.0])

@@ -242,6 +242,10 @@ def generate_dataset(cfg: DatasetConfig, out: str | Path, runs: list[str | Path]
     run_designs = []
     for r in runs:
         u, run_space = load_design(r)
+        if run_space.warped:
+            raise ValueError(f"design run {r} searched the warped design space ({run_space.describe()['kind']}); a GEN "
+                             f"dataset holds designs of the relief space ({space.describe()['kind']}, 50 values): "
+                             "leave that run out")
         run_designs.append(run_space.expand(u))
     designs = _design_pool(cfg, space, run_designs)
     objects, obj_split, obj_family = [], [], []

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 import warp as wp
 
-from ..gripper.design import FINGER_DROP, FINGER_HEIGHT, FINGER_WIDTH, DesignSpace
+from ..gripper.design import FINGER_DROP, FINGER_HEIGHT, FINGER_WIDTH, DesignSpace, deform
 from ..objects.mesh import PreparedObject
 from ..sim.scenario import Scenario
 
@@ -80,9 +80,22 @@ def _torch_stream(tensor: torch.Tensor) -> wp.ScopedStream:
 
 
 def finger_cloud(u: torch.Tensor, space: DesignSpace, pad_vw: torch.Tensor) -> torch.Tensor:
-    """Finger surface points [D, 2 S, 3] of designs u [D, n] (differentiable in u)."""
+    """Finger surface points [D, 2 S, 3] of designs u [D, n] (differentiable in u).
+
+    A warped space's points are the relief points taken through each finger's warp (``design.deform``, in torch):
+    the left finger's a runs along +x, the right's along -x."""
     control = space.to_control(u)
-    return FingerPoints.apply(control.float(), pad_vw)
+    pts = FingerPoints.apply(control.float(), pad_vw)
+    if not space.warped:
+        return pts
+    warp = space.to_warp(u).to(pts.dtype)
+    S = pad_vw.shape[0]
+    fingers = []
+    for f, sign in ((0, 1.0), (1, -1.0)):
+        p = pts[:, f * S:(f + 1) * S]
+        a, v, w = deform(warp[:, f], torch.zeros_like(p[..., 0]), p[..., 1], p[..., 2])
+        fingers.append(torch.stack([p[..., 0] + sign * a, v, w], -1))
+    return torch.cat(fingers, 1)
 
 
 def finger_flags(samples: int) -> np.ndarray:

@@ -70,6 +70,9 @@ def read_real_log(path: str | Path, object_points: int = 128) -> dict[str, np.nd
             target = spec if spec == "neutral" or Path(spec).is_absolute() else str(path.parent / spec)
             try:
                 u, space = load_design(target)
+                if space.warped:
+                    raise ValueError(f"a warped design ({space.describe()['kind']}); the model reads designs of the "
+                                     "relief space")
                 designs[spec] = space.expand(u)  # the model reads designs of the two-finger space
             except (FileNotFoundError, ValueError) as exc:
                 raise LogError(f"{where}: design {spec!r}: {exc}") from None

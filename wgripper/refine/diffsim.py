@@ -75,12 +75,16 @@ class ShortHorizonSim:
         self.horizon = horizon
         self.window = window
 
-    def run(self, control: wp.array, with_grad: bool = True, prefix: np.ndarray | None = None
+    def run(self, control: wp.array, with_grad: bool = True, prefix: np.ndarray | None = None,
+            warp: wp.array | None = None, warp_prefix: np.ndarray | None = None
             ) -> tuple[float, wp.Tape | None, wp.array]:
         """Slip surrogate of design ``control`` ([1, 2, 5, 5] Warp array, metres); with its tape and loss.
 
         prefix: control heights [1, 2, 5, 5] to simulate up to the window start with (default: the
         same design). Holding it fixed makes the truncated gradient checkable by finite differences.
+        warp: a warped design's warp ([1, 2, WARP_SIZE] Warp array, metres; None: a relief design), taped like
+        ``control``; warp_prefix: the warp to simulate up to the window start with (default: ``warp``). At
+        exactly zero warp the warp is skipped (``finger_field.warp_moves``), and so is its gradient.
         """
         from ..kernels import finger_field as ff
         from ..sim.trials import ContactSums, StepBuffers
@@ -88,8 +92,10 @@ class ShortHorizonSim:
         sim = self.sim
         W = self.world_count
         dev = sim.device
+        if warp_prefix is None and warp is not None:
+            warp_prefix = warp.numpy()
         sim.load(np.zeros(W, dtype=np.int64), self.o_idx, self.t_idx, self.objects,
-                 control.numpy() if prefix is None else prefix, self.scenario, self.preset.trial)
+                 control.numpy() if prefix is None else prefix, self.scenario, self.preset.trial, warp_prefix)
         a = sim.advance(self.start_step)
         cap = sim.point_capacity
         H = self.horizon
@@ -109,10 +115,11 @@ class ShortHorizonSim:
         tape = wp.Tape() if rg else None
         with tape if rg else contextlib.nullcontext():
             ff.launch_tabulate(control, table)
-            sim.place_finger_samples(table)
+            sim.place_finger_samples(table, warp)
             for k in range(H):
                 # The same step function as the captured forward pass, with one buffer set per step.
-                sim.step(states[k], states[k + 1], buffers[k], buffers[k + 1], sums[k], field_table=table, differentiable=True)
+                sim.step(states[k], states[k + 1], buffers[k], buffers[k + 1], sums[k], field_table=table,
+                         differentiable=True, design_warp=warp)
             wp.launch(slip_loss, dim=W, inputs=[states[0].body_q, buffers[0].hand, states[H].body_q,
                                                 buffers[H].hand, weight, FINGER_DROP], outputs=[loss], device=dev)
         self._keep = (states, buffers, sums, table)  # alive for backward
@@ -121,21 +128,25 @@ class ShortHorizonSim:
 
 
 class SlipSurrogate(torch.autograd.Function):
-    """control [1, 2, 5, 5] (torch, metres) -> slip surrogate [mm^2] (torch scalar); backward via wp.Tape."""
+    """(control [1, 2, 5, 5], warp [1, 2, WARP_SIZE] or None) (torch, metres) -> slip surrogate [mm^2] (torch
+    scalar); backward via wp.Tape, to both."""
 
     @staticmethod
-    def forward(ctx, control: torch.Tensor, model: ShortHorizonSim) -> torch.Tensor:
+    def forward(ctx, control: torch.Tensor, model: ShortHorizonSim, warp: torch.Tensor | None = None) -> torch.Tensor:
         wp.init()
         ctx.control = wp.from_torch(control.detach().float().contiguous(), dtype=wp.float32, requires_grad=True)
-        value, ctx.tape, ctx.loss = model.run(ctx.control, with_grad=True)
+        ctx.warp = (None if warp is None else
+                    wp.from_torch(warp.detach().float().contiguous(), dtype=wp.float32, requires_grad=True))
+        value, ctx.tape, ctx.loss = model.run(ctx.control, with_grad=True, warp=ctx.warp)
         return torch.tensor(value, dtype=control.dtype)
 
     @staticmethod
     def backward(ctx, grad_out: torch.Tensor):
         ctx.tape.backward(loss=ctx.loss)
         grad = wp.to_torch(ctx.control.grad).clone() * grad_out
+        grad_warp = None if ctx.warp is None else wp.to_torch(ctx.warp.grad).clone() * grad_out
         ctx.tape.zero()
-        return grad, None
+        return grad, None, grad_warp
 
 
 class DiffSimObjective:
@@ -146,9 +157,18 @@ class DiffSimObjective:
     def __init__(self, model: ShortHorizonSim, space: DesignSpace | None = None) -> None:
         self.model = model
         self.space = space or DesignSpace()
+        if self.space.warped:
+            # The kernels' own adjoints in the warp are exact (tests/kernels/test_finger_warp.py), but the
+            # objective is discontinuous in the side offsets: a sample that came in through the fingertip keeps the
+            # tip's depth up to the finger's side, which the warp moves (tests/refine/test_diffsim.py, an expected
+            # failure). A warped design is refused rather than refined along a gradient that misses those jumps.
+            raise ValueError("the short-horizon diff-sim objective does not support the warped design space: the "
+                             "contact is discontinuous in the warp's side offsets, so its taped gradient misses what "
+                             "finite differences see (use the GEN objective, or a relief design)")
 
     def value_and_grad(self, u: np.ndarray) -> tuple[float, np.ndarray, int]:
         x = torch.tensor(u, dtype=torch.float32, requires_grad=True)
-        slip = SlipSurrogate.apply(self.space.to_control(x[None]), self.model)
+        warp = self.space.to_warp(x[None]) if self.space.warped else None
+        slip = SlipSurrogate.apply(self.space.to_control(x[None]), self.model, warp)
         (-slip).backward()
         return -float(slip.detach()), x.grad.numpy().astype(np.float64), self.model.world_count

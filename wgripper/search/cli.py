@@ -53,6 +53,9 @@ def add_design_parser(sub) -> None:
     d.add_argument("--model", default=None, help="for --method gen / es-gen: a model folder from 'wgripper gen "
                    "train', or a folder of them (an ensemble) (default: the shipped ensemble)")
     d.add_argument("--mirrored", action="store_true", help="both fingers share one field (25 design values, not 50)")
+    d.add_argument("--warped", action="store_true", help="search the warped space: the inner face's relief plus a "
+                   "warp of the whole finger solid (its sides widen, narrow or lean; its tip curls in; 8 more values "
+                   "a finger; docs/protocol.md, 'Designed finger')")
     d.add_argument("--placement", default=None, choices=["com", "extent"],
                    help="object offset from the middle of its extent (PROTOCOL v2) or its centre of mass (v1) "
                    "(default: extent, or the --config file's)")
@@ -123,6 +126,8 @@ def build_config(args: argparse.Namespace):
         search = dataclasses.replace(search, generations=args.generations)
     if args.mirrored:
         search = dataclasses.replace(search, mirrored=True)
+    if args.warped:
+        search = dataclasses.replace(search, warped=True)
     kw["search"] = search
     cur = cfg.curriculum
     if args.target_difficulty is not None:

@@ -83,6 +83,8 @@ class SearchConfig:
     """Trials per object per design each generation."""
     mirrored: bool = False
     """Both fingers share one field."""
+    warped: bool = False
+    """Search the warped space: the relief plus a warp of the whole finger solid (``DesignSpace(warped=True)``)."""
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "objects_per_generation", "trials_per_object"):
@@ -228,6 +230,9 @@ class DesignRunConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.method in ("gen", "es-gen") and self.search.warped:
+            raise ValueError(f"method {self.method!r} designs in the relief space, whose designs the learned model "
+                             "reads: leave search.warped (--warped) off, or use method 'cma'")
         if self.method == "es-gen" and self.curriculum.enabled:
             raise ValueError("method 'es-gen' is plain ES at d = D: set curriculum.enabled = false "
                              "(the CLI's --method es-gen does)")
@@ -267,8 +272,8 @@ class DesignRunConfig:
         return get_preset(self.preset, **self.physics_overrides())
 
     def design_space(self) -> DesignSpace:
-        """The space the run searches (``search.mirrored``)."""
-        return DesignSpace(mirrored=self.search.mirrored)
+        """The space the run searches (``search.mirrored``, ``search.warped``)."""
+        return DesignSpace(mirrored=self.search.mirrored, warped=self.search.warped)
 
     def method_name(self) -> str:
         """The method's name in summaries and tables: 'es', 'cl', 'gen' or 'es-gen'."""
@@ -286,7 +291,7 @@ class DesignRunConfig:
 
         The recorded ``protocol_version`` is not a setting and is not checked here (a v1 run's config can
         seed a new run); ``load_run_config`` checks it for a run directory. A recorded ``design_space``
-        must be one this code implements and agree with ``search.mirrored``.
+        must be one this code implements and agree with ``search.mirrored`` and ``search.warped``.
         """
         data = read_toml(path)
         data.pop("protocol_version", None)
@@ -296,8 +301,9 @@ class DesignRunConfig:
         if desc is not None:
             space = DesignSpace.from_description(desc, f"{path}: design_space")
             if space != cfg.design_space():
-                raise ValueError(f"{path}: design_space.mirrored = {space.mirrored} contradicts "
-                                 f"search.mirrored = {cfg.search.mirrored}")
+                raise ValueError(f"{path}: design_space (kind {space.describe()['kind']!r}, mirrored = "
+                                 f"{space.mirrored}) contradicts search.mirrored = {cfg.search.mirrored}, "
+                                 f"search.warped = {cfg.search.warped}")
         return cfg
 
 

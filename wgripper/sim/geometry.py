@@ -11,7 +11,8 @@ import numpy as np
 import warp as wp
 
 from ..config import SimConfig
-from ..gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, OPEN_GAP, field
+from ..gripper.design import (FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, OPEN_GAP, WARP_SIDE, deform, field,
+                              warp_profiles)
 from ..objects.mesh import PreparedObject
 
 FINGER_SAMPLE_SPACING = SimConfig.finger_sample_spacing
@@ -331,23 +332,55 @@ def object_edge_mask(obj: PreparedObject, reach: float) -> tuple[np.ndarray, flo
     return _MASK_CACHE[key]
 
 
-def finger_reach(control: np.ndarray) -> np.ndarray:
+def finger_reach(control: np.ndarray, warp: np.ndarray | None = None) -> np.ndarray:
     """The furthest either finger of each design reaches past its neutral plane toward the object [m]
-    (0 for a flat or recessed finger); control [m], shape [design_count, 2, 5, 5] -> [design_count].
-    Bernstein weights sum to one, so the field never exceeds its largest control height."""
-    return np.clip(control.reshape(len(control), -1).max(1), 0.0, None) + 1e-4
+    (0 for a flat or recessed finger); control [m], shape [design_count, 2, 5, 5] -> [design_count]; warp [m]
+    (``DesignSpace.to_warp``), shape [design_count, 2, WARP_SIZE], or None for relief fingers.
+    Bernstein weights sum to one, so the field never exceeds its largest control height, nor the bend its
+    largest bend control."""
+    reach = control.reshape(len(control), -1).max(1)
+    if warp is not None:
+        reach = reach + np.clip(warp[..., 2 * WARP_SIDE:], 0.0, None).reshape(len(warp), -1).max(1)
+    return np.clip(reach, 0.0, None) + 1e-4
 
 
-def slide_limit(control: np.ndarray, max_slide: float) -> np.ndarray:
+def finger_half_width(warp: np.ndarray | None, designs: int) -> np.ndarray:
+    """How far from the hand's axis along y either finger of each design reaches [m], shape [designs]: half the
+    pad's width, plus its sides' largest outward offset (Bernstein bound) for warped fingers."""
+    half = np.full(designs, FINGER_WIDTH / 2)
+    if warp is not None:
+        half = half + np.clip(warp[..., :2 * WARP_SIDE], 0.0, None).reshape(len(warp), -1).max(1)
+    return half + 1e-4
+
+
+def slide_limit(control: np.ndarray, max_slide: float, warp: np.ndarray | None = None) -> np.ndarray:
     """Slide [m] at which the two inner faces of each design meet (the fingers collide), capped at
     max_slide; control [m], shape [design_count, 2, 5, 5]; returns shape [design_count].
 
-    Both fingers span the same (v, w) pad, so they meet where h_left + h_right is largest, on the field
-    table's nodes (the samples the contact kernels interpolate).
+    Relief fingers span the same (v, w) pad, so they meet where h_left + h_right is largest, on the field
+    table's nodes (the samples the contact kernels interpolate). Warped fingers (``warp`` [m], shape
+    [design_count, 2, WARP_SIZE]) reach h + b at the warped y of each node; the right finger's reach is
+    interpolated onto the left's y along each row of w, where the two overlap.
     """
     from ..kernels.finger_field import TABLE_NV, TABLE_NW
 
     v, w = np.meshgrid(np.linspace(-FINGER_WIDTH / 2, FINGER_WIDTH / 2, TABLE_NV),
                        np.linspace(-FINGER_HEIGHT / 2, FINGER_HEIGHT / 2, TABLE_NW), indexing="ij")
-    reach = np.array([(field(c[0], v, w)[0] + field(c[1], v, w)[0]).max() for c in control])
+    if warp is None:
+        reach = np.array([(field(c[0], v, w)[0] + field(c[1], v, w)[0]).max() for c in control])
+    else:
+        reach = np.empty(len(control))
+        for d, (c, g) in enumerate(zip(control, warp)):
+            ys, ps = [], []
+            for f in range(2):
+                _, y, _ = deform(g[f], np.zeros_like(v), v, w)
+                ps.append(field(c[f], v, w)[0] + warp_profiles(g[f], w)[2])
+                ys.append(y)
+            best = -np.inf
+            for j in range(TABLE_NW):
+                y0, y1 = ys[0][:, j], ys[1][:, j]
+                over = (y0 >= y1[0]) & (y0 <= y1[-1])
+                if over.any():
+                    best = max(best, float((ps[0][over, j] + np.interp(y0[over], y1, ps[1][:, j])).max()))
+            reach[d] = best
     return np.clip((OPEN_GAP - reach) / 2.0, 0.0, max_slide)

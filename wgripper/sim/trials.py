@@ -18,10 +18,11 @@ import numpy as np
 import warp as wp
 
 from ..config import Preset, SimConfig, TrialConfig, get_preset
-from ..gripper.design import FINGER_DROP, DesignSpace
+from ..gripper.design import FINGER_DROP, WARP_SIZE, DesignSpace
 from ..objects.mesh import PreparedObject
 from .geometry import (chunk_spheres, chunked_samples, edge_chunks, edge_mask, finger_edge_kinds, finger_reach,
-                       finger_template, object_edge_mask, object_edges, object_sdf, slide_limit)
+                       finger_half_width, finger_template, object_edge_mask, object_edges, object_sdf,
+                       slide_limit)
 from .layout import WorldLayout
 from .scenario import Scenario, make_scenario
 
@@ -235,7 +236,7 @@ class TrialSimulator:
             self.world_object, self.world_design = z(int), z(int)
             self.world_mu, self.world_grip = z(), z()
             self.world_stiffness, self.world_damping, self.world_slide_limit = z(), z(), z()
-            self.world_finger_reach = z()
+            self.world_finger_reach, self.world_finger_half_width = z(), z()
             self.world_hover_z, self.world_grasp_z, self.world_difficulty = z(), z(), z()
             self.rest_z, self.grip_offset, self.grip_quat, self.turn_dot = z(), z(wp.vec3), z(wp.quat), z()
             self.grasp, self.shake, self.nonfinite = z(int), z(int), z(int)
@@ -269,11 +270,14 @@ class TrialSimulator:
         control: np.ndarray,
         scenario: Scenario,
         trial: TrialConfig,
+        warp: np.ndarray | None = None,
     ) -> None:
         """Write one batch's per-world arrays (no model rebuild).
 
         world_design / world_object / world_trial: indices of each world, shape [world_count], int.
         control: control heights [m] of every design, shape [design_count, 2, 5, 5].
+        warp: warp values [m] of every design (``DesignSpace.to_warp``), shape [design_count, 2, WARP_SIZE], or
+            None for relief fingers (the kernels then skip the warp).
         """
         if len(world_design) != self.world_count:
             raise ValueError(f"simulator holds {self.world_count} worlds, batch has {len(world_design)}")
@@ -298,6 +302,9 @@ class TrialSimulator:
             (len(control), 2, self._ff.TABLE_NV, self._ff.TABLE_NW), dtype=wp.vec3, device=dev
         )
         self._ff.launch_tabulate(self.design_control, self.field_table)
+        if warp is not None and np.shape(warp) != (len(control), 2, WARP_SIZE):
+            raise ValueError(f"warp must have shape ({len(control)}, 2, {WARP_SIZE}) [m], got {np.shape(warp)}")
+        self.design_warp = wp.array(np.zeros((0, 2, WARP_SIZE)) if warp is None else warp, dtype=float, device=dev)
         self.place_finger_samples(self.field_table)
         # Bounding spheres of the finger samples' tiles and groups (finger frame) for culling; no gradient.
         pts = self.finger_sample.numpy()
@@ -380,8 +387,9 @@ class TrialSimulator:
         stiffness = np.full(self.world_count, sim.contact_stiffness)
         self.world_stiffness.assign(stiffness.astype(np.float32))
         self.world_damping.assign((2.0 * sim.contact_damping_ratio * np.sqrt(stiffness * mass)).astype(np.float32))
-        self.world_slide_limit.assign(slide_limit(control, trial.max_slide)[d_idx].astype(np.float32))
-        self.world_finger_reach.assign(finger_reach(control)[d_idx].astype(np.float32))
+        self.world_slide_limit.assign(slide_limit(control, trial.max_slide, warp)[d_idx].astype(np.float32))
+        self.world_finger_reach.assign(finger_reach(control, warp)[d_idx].astype(np.float32))
+        self.world_finger_half_width.assign(finger_half_width(warp, len(control))[d_idx].astype(np.float32))
         self.world_grip.fill_(trial.grip_force)
         self.world_hover_z.assign(per_trial(scenario.hover_z).astype(np.float32))
         self.world_grasp_z.assign(per_trial(scenario.grasp_z).astype(np.float32))
@@ -395,16 +403,18 @@ class TrialSimulator:
             a.zero_()
         self.trial = trial
 
-    def place_finger_samples(self, field_table: wp.array) -> None:
-        """Finger-frame surface samples of every design from its field table (differentiable on a tape)."""
+    def place_finger_samples(self, field_table: wp.array, design_warp: wp.array | None = None) -> None:
+        """Finger-frame surface samples of every design from its field table and warp (``design_warp``, by default
+        the loaded batch's; differentiable on a tape)."""
         fs = self._fs
+        design_warp = self.design_warp if design_warp is None else design_warp
         D = field_table.shape[0]
         rg = field_table.requires_grad
         S = self.finger_sample_count
         self.finger_sample = wp.zeros((D, 2, S), dtype=wp.vec3, device=self.device, requires_grad=rg)
         self.finger_normal = wp.zeros((D, 2, S), dtype=wp.vec3, device=self.device)
         self.finger_weight = wp.zeros((D, 2, S), dtype=float, device=self.device, requires_grad=rg)
-        wp.launch(fs.place_finger_samples, dim=(D, 2, S), inputs=[field_table, *self.finger_template],
+        wp.launch(fs.place_finger_samples, dim=(D, 2, S), inputs=[field_table, design_warp, *self.finger_template],
                   outputs=[self.finger_sample, self.finger_normal, self.finger_weight], device=self.device)
         # The finger edges through its edge samples (``edge_crossing``; the design gradient flows through the
         # samples' positions, not these directions).
@@ -413,25 +423,28 @@ class TrialSimulator:
         self.finger_edge_range = z(wp.vec2)
         reach = min(0.5 * self.sim.finger_sample_spacing, float(self._fc.EDGE_CULL))
         wp.launch(fs.place_finger_edges, dim=(D, 2, S),
-                  inputs=[field_table, self.finger_template_edge, self.finger_sample, reach],
+                  inputs=[field_table, design_warp, self.finger_template_edge, self.finger_sample, reach],
                   outputs=[self.finger_edge_t, self.finger_edge_m1, self.finger_edge_m2, self.finger_edge_range],
                   device=self.device)
 
     # ------------------------------------------------------------------------------------------------------
     def step(self, state_in, state_out, buf_in: StepBuffers, buf_out: StepBuffers, sums: ContactSums,
-             field_table: wp.array | None = None, differentiable: bool = False) -> None:
+             field_table: wp.array | None = None, differentiable: bool = False, design_warp: wp.array | None = None
+             ) -> None:
         """One step: contact (two passes), the implicit contact solve, Newton integration, then the hand,
         slide and labels.
 
         The one step function of both paths: ``run`` captures it with alternating buffers, and the
         differentiable short-horizon simulation records it on a ``wp.Tape`` with a buffer set per step
-        (``field_table`` then is the taped table of the design being differentiated). ``differentiable``
+        (``field_table`` and ``design_warp`` then are the taped table and warp of the design being
+        differentiated; by default the loaded batch's). ``differentiable``
         launches the contact kernels' one-sample-a-thread variants, whose adjoint Warp computes exactly,
         and leaves the accumulators unzeroed (a fresh set each step; zeroing on the tape would zero
         their adjoints).
         """
         sim, trial, fc, hs, cs = self.sim, self.trial, self._fc, self._hs, self._cs
         table = self.field_table if field_table is None else field_table
+        warp = self.design_warp if design_warp is None else design_warp
         W, dev = self.world_count, self.device
         contact_out = [sums.wrench, sums.finger_force, sums.hand_force, sums.implicit_mat, sums.implicit_vec,
                        sums.implicit_slide, sums.hand_implicit, sums.normal, sums.normal_row, sums.floor_mat,
@@ -448,18 +461,19 @@ class TrialSimulator:
         friction = [sim.friction_ratio, trial.torsion_length, sim.patch_torsion, sim.hardening_depth,
                     sim.hardening_ratio, sim.dt]
         if differentiable:
-            self._taped_contact(state_in, buf_in, buf_out, sums, table, sdf_in, search_in, contact_out, friction)
+            self._taped_contact(state_in, buf_in, buf_out, sums, table, warp, sdf_in, search_in, contact_out, friction)
         else:
             # Every per-step accumulator; the last two, the penetration maxima, run over the whole trial.
             wp.launch(fc.clear_accumulators, dim=W, outputs=contact_out[:-2], device=dev)
             wp.launch(
                 fc.eval_object_samples, dim=W,
                 inputs=[state_in.body_q, state_in.body_qd, self.world_object, self.world_design, self.world_mu,
-                        self.world_stiffness, self.world_damping, self.world_finger_reach, buf_in.step,
+                        self.world_stiffness, self.world_damping, self.world_finger_reach,
+                        self.world_finger_half_width, buf_in.step,
                         self.object_point_start, self.object_point_count, self.object_chunk_start,
                         self.chunk_center, self.chunk_radius, self.chunk_feature, self.point_position,
                         self.point_weight,
-                        self.point_normal, table, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
+                        self.point_normal, table, warp, buf_in.hand, buf_in.hand_vel, buf_in.slide, buf_in.slide_vel,
                         buf_in.stick, buf_in.twist, buf_in.stamp, buf_in.face, buf_in.cone, *friction,
                         self.contact_index],
                 outputs=[buf_out.stick, buf_out.twist, buf_out.stamp, buf_out.face, *contact_out],
@@ -503,7 +517,7 @@ class TrialSimulator:
             device=dev,
         )
 
-    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, sdf_in, search_in, contact_out,
+    def _taped_contact(self, state_in, buf_in, buf_out, sums, table, warp, sdf_in, search_in, contact_out,
                        friction) -> None:
         """The contact of ``step`` with the one-sample-a-thread kernels (exact adjoints)."""
         fc, dev, W = self._fc, self.device, self.world_count
@@ -514,7 +528,7 @@ class TrialSimulator:
                               *search_in, buf_in.hand, buf_in.slide, self.finger_edge_samples],
                       outputs=[self.finger_crossing], device=dev)
         obj_in = [self.object_point_start, self.object_point_count, self.point_position, self.point_weight,
-                  self.point_normal, table]
+                  self.point_normal, table, warp]
         wp.launch(fc.tape_object_depth, dim=(W, cap),
                   inputs=[state_in.body_q, self.world_object, self.world_design, *obj_in, buf_in.hand, buf_in.slide,
                           buf_in.step, buf_in.stamp, buf_in.face],
@@ -652,6 +666,7 @@ def run_trials(
     elif scenario.position.shape != (len(objects), layout.trial_count, 3):
         raise ValueError(f"scenario has shape {scenario.position.shape[:2]}, expected ({len(objects)}, {trials})")
     control = space.to_control(designs)
+    warp = space.to_warp(designs) if space.warped else None
     d_idx, o_idx, t_idx = layout.decode()
     dev = wp.get_device(device)
     # On the CPU the per-step state of a few hundred worlds no longer fits in cache; consecutive chunks
@@ -663,7 +678,7 @@ def run_trials(
     for start in range(0, layout.world_count, chunk):
         sel = slice(start, min(start + chunk, layout.world_count))
         sim = get_simulator(sel.stop - sel.start, p.sim, device)
-        sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial)
+        sim.load(d_idx[sel], o_idx[sel], t_idx[sel], objects, control, scenario, p.trial, warp)
         wall += sim.run(capture=capture, record_every=record_every)
         if record_every:
             times, poses, hands, slides = sim.trajectory

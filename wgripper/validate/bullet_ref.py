@@ -275,6 +275,7 @@ def run_bullet_trials(
     solver_iterations: int = SOLVER_ITERATIONS,
     margin: float = MARGIN,
     progress_fn: Callable[[int, int], None] | None = None,
+    warp: np.ndarray | None = None,
 ) -> MujocoTrials:
     """Replay every (object, trial) of ``scenario`` with one design in Bullet (``mujoco_ref.run_mujoco_trials``'
     arguments and result; ``info['engine']`` is 'bullet').
@@ -282,6 +283,7 @@ def run_bullet_trials(
     Args:
         fingers: the finger pieces to use (default ``finger_pieces`` of ``control`` at ``field_tolerance``),
             so a caller that replays in both engines builds them once.
+        warp: a warped design's warp [m], shape [2, WARP_SIZE] (as ``run_mujoco_trials``).
         dt: Bullet's step [s]; solver_iterations: its solver's iterations per step; margin: the convex
             shapes' collision margin [m].
     """
@@ -303,7 +305,9 @@ def run_bullet_trials(
     trial = get_preset(preset).trial
     t_setup = time.perf_counter()
     if fingers is None:
-        fingers = (mj.finger_pieces(control[0], 0, field_tolerance), mj.finger_pieces(control[1], 1, field_tolerance))
+        warp = mj._check_warp(warp)
+        fingers = tuple(mj.finger_pieces(control[f], f, field_tolerance, warp=None if warp is None else warp[f])
+                        for f in range(2))
     if geometries is None:
         geometries = [mj.object_geometry(o) for o in objects]
     elif len(geometries) != len(objects):

@@ -187,7 +187,8 @@ def crosscheck(
             if cb is not None:
                 cb(0, int(sc.position.shape[0] * sc.position.shape[1]))
             out[k] = run_mujoco_trials(objects, sc, space.to_control(vectors[k]), p, envs_per_model=envs_per_model,
-                                       geometries=geometries, progress_fn=cb, dt=mujoco_dt)
+                                       geometries=geometries, progress_fn=cb, dt=mujoco_dt,
+                                       warp=space.to_warp(vectors[k]) if space.warped else None)
         return out
 
     mj_runs = replay(scenario, "mujoco")
@@ -234,7 +235,7 @@ def crosscheck(
         "objects": [g.summary() for g in geometries],
         "object_count": len(objects), "trials_per_object": int(trials), "seed": seed,
         "difficulty": difficulty, "preset": p.name, "shake_turn_limit": p.trial.shake_turn_limit,
-        "protocol_version": PROTOCOL_VERSION, "contact_revision": CONTACT_REVISION,
+        "protocol_version": PROTOCOL_VERSION, "contact_revision": CONTACT_REVISION, "design_space": space.describe(),
         "trials": rows,
         "agreement": {k: _agreement(wg[k]["grasp"], wg[k]["shake"], mj[k]["grasp"], mj[k]["shake"]) for k in DESIGNS},
         "success": {"wgripper": {k: table(wg[k]) for k in DESIGNS}, "mujoco": {k: table(mj[k]) for k in DESIGNS}},

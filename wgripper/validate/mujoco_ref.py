@@ -52,7 +52,7 @@ import numpy as np
 from ..config import Preset, TrialConfig, get_preset
 from ..gripper.design import (
     FINGER_DROP, FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH, GRID_V, GRID_W, H_MAX, H_MIN, OPEN_GAP,
-    PALM_MASS, PALM_SIZE, field as design_field,
+    PALM_MASS, PALM_SIZE, WARP_SIZE, deform, field as design_field, warp_profiles,
 )
 from ..objects.mesh import PreparedObject
 from ..sim.scenario import Scenario
@@ -207,30 +207,73 @@ def _check_control(control: np.ndarray, name: str = "control") -> np.ndarray:
     return c
 
 
-def _inner_envelope(points: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Largest x [m] inside the convex hull of ``points`` [k, 3] on the lines (v, w), shape of v."""
+def _check_warp(warp: np.ndarray | None, name: str = "warp") -> np.ndarray | None:
+    """``warp`` as float64 [2, WARP_SIZE] [m], or None; refusing another shape or non-finite values."""
+    if warp is None:
+        return None
+    g = np.asarray(warp, dtype=np.float64)
+    if g.shape != (2, WARP_SIZE) or not np.all(np.isfinite(g)):
+        raise ValueError(f"{name} must be the finite warp of both fingers, shape (2, {WARP_SIZE}) [m] "
+                         f"(DesignSpace(warped=True).to_warp(u)), got shape {g.shape}")
+    return g
+
+
+def _inner_envelope(points: np.ndarray, v: np.ndarray, w: np.ndarray, axis: int = 0, lower: bool = False
+                    ) -> np.ndarray:
+    """Largest (``lower``: smallest) coordinate ``axis`` inside the convex hull of ``points`` [k, 3] on the lines
+    through (v, w) along that axis (v, w: the other two coordinates in order), shape of v."""
     from scipy.spatial import ConvexHull
 
     eq = ConvexHull(points).equations  # n . p + d <= 0 inside, n outward unit
-    eq = eq[eq[:, 0] > 1e-9]
-    x = -(eq[:, 3][:, None] + eq[:, 1][:, None] * v.ravel()[None] + eq[:, 2][:, None] * w.ravel()[None])
-    return np.min(x / eq[:, 0][:, None], axis=0).reshape(v.shape)
+    others = [i for i in range(3) if i != axis]
+    eq = eq[eq[:, axis] < -1e-9] if lower else eq[eq[:, axis] > 1e-9]
+    x = -(eq[:, 3][:, None] + eq[:, others[0]][:, None] * v.ravel()[None] + eq[:, others[1]][:, None] * w.ravel()[None])
+    x = x / eq[:, axis][:, None]
+    return (np.max(x, axis=0) if lower else np.min(x, axis=0)).reshape(v.shape)
+
+
+def _canonical_warp(warp: np.ndarray, x: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Canonical-frame points (x = a + T/2) of the relief finger taken through one finger's warp, [..., 3]."""
+    a, v2, w2 = deform(warp, x - FINGER_THICKNESS / 2, v, w)
+    return np.stack([a + FINGER_THICKNESS / 2, v2, w2], -1)
 
 
 def _cell_piece(control: np.ndarray, cell: tuple[float, float, float, float], samples: int,
-                check_step: float) -> tuple[np.ndarray, float]:
-    """Canonical-frame piece over one cell (back face x = -T/2, inner face x = T/2 + h) and its deviation."""
+                check_step: float, warp: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Canonical-frame piece over one cell (back face x = -T/2, inner face x = T/2 + h) and its deviation.
+
+    A warped finger's piece (``warp`` [m], shape [WARP_SIZE]) is the hull of its cell's inner and back grids taken
+    through the warp; its deviation is the worst of the inner face's and the back's along x, and (for a cell on a
+    side of the pad) the side's along y, each against the warped finger on the check grid."""
     v0, v1, w0, w1 = cell
     vs, ws = np.meshgrid(np.linspace(v0, v1, samples), np.linspace(w0, w1, samples), indexing="ij")
     h = design_field(control, vs, ws)[0]
-    inner = np.stack([FINGER_THICKNESS / 2 + h.ravel(), vs.ravel(), ws.ravel()], 1)
-    back = np.array([[-FINGER_THICKNESS / 2, a, b] for a in (v0, v1) for b in (w0, w1)])
-    pts = np.concatenate([back, inner])
     nv = max(2, int(np.ceil((v1 - v0) / check_step)) + 1)
     nw = max(2, int(np.ceil((w1 - w0) / check_step)) + 1)
     dv, dw = np.meshgrid(np.linspace(v0, v1, nv), np.linspace(w0, w1, nw), indexing="ij")
-    x = _inner_envelope(pts, dv, dw)
-    dev = float(np.abs(x - (FINGER_THICKNESS / 2 + design_field(control, dv, dw)[0])).max())
+    if warp is None or not np.any(warp):
+        inner = np.stack([FINGER_THICKNESS / 2 + h.ravel(), vs.ravel(), ws.ravel()], 1)
+        back = np.array([[-FINGER_THICKNESS / 2, a, b] for a in (v0, v1) for b in (w0, w1)])
+        pts = np.concatenate([back, inner])
+        x = _inner_envelope(pts, dv, dw)
+        dev = float(np.abs(x - (FINGER_THICKNESS / 2 + design_field(control, dv, dw)[0])).max())
+        return pts, dev
+    inner = _canonical_warp(warp, FINGER_THICKNESS / 2 + h, vs, ws).reshape(-1, 3)
+    back = _canonical_warp(warp, np.full_like(vs, -FINGER_THICKNESS / 2), vs, ws).reshape(-1, 3)
+    pts = np.concatenate([back, inner])
+    want_in = _canonical_warp(warp, FINGER_THICKNESS / 2 + design_field(control, dv, dw)[0], dv, dw)
+    want_back = _canonical_warp(warp, np.full_like(dv, -FINGER_THICKNESS / 2), dv, dw)
+    dev = max(float(np.abs(_inner_envelope(pts, want_in[..., 1], want_in[..., 2]) - want_in[..., 0]).max()),
+              float(np.abs(_inner_envelope(pts, want_back[..., 1], want_back[..., 2], lower=True)
+                           - want_back[..., 0]).max()))
+    for edge, lower in ((v0, True), (v1, False)):
+        if abs(abs(edge) - FINGER_WIDTH / 2) > 1e-12:
+            continue
+        ew = dw[0]
+        mid = 0.5 * (want_in[0 if lower else -1, :, 0] + want_back[0 if lower else -1, :, 0])
+        side = _canonical_warp(warp, mid - warp_profiles(warp, ew)[2], np.full_like(ew, edge), ew)
+        y = _inner_envelope(pts, side[:, 0], side[:, 2], axis=1, lower=lower)
+        dev = max(dev, float(np.abs(y - side[:, 1]).max()))
     return pts, dev
 
 
@@ -241,6 +284,7 @@ def finger_pieces(
     *,
     samples: int = CELL_SAMPLES,
     check_step: float = CHECK_STEP,
+    warp: np.ndarray | None = None,
 ) -> FingerPieces:
     """Cut one finger into convex pieces whose inner surface is within ``tolerance`` of its field.
 
@@ -253,6 +297,9 @@ def finger_pieces(
         control: control heights of this finger [m], shape [GRID_V, GRID_W].
         finger: 0 (at -x, inner face looks along +x) or 1 (at +x, inner face looks along -x).
         tolerance: allowed deviation [m].
+        warp: this finger's warp [m], shape [WARP_SIZE] (a warped design's ``DesignSpace.to_warp(u)[finger]``):
+            each piece is then the hull of its cell's inner and back grids taken through the warp, and is cut
+            until the inner face, the back and the sides all lie within ``tolerance``.
     """
     if finger not in (0, 1):
         raise ValueError(f"finger must be 0 or 1, got {finger!r}")
@@ -264,7 +311,9 @@ def finger_pieces(
     if not (isinstance(samples, int) and samples >= 2):
         raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
     inward = 1.0 if finger == 0 else -1.0
-    if np.ptp(c) < 1e-12:
+    if warp is not None and not np.any(warp):
+        warp = None
+    if np.ptp(c) < 1e-12 and warp is None:
         # Bernstein weights sum to one: a constant control grid is a constant field, i.e. a box.
         h = float(c.flat[0])
         return FingerPieces(finger, (inward * h / 2, (FINGER_THICKNESS + h) / 2), [], np.zeros((0, 4)), 0.0)
@@ -272,7 +321,7 @@ def finger_pieces(
     pieces, done, worst = [], [], 0.0
     while cells:
         cell = cells.pop()
-        pts, dev = _cell_piece(c, cell, samples, check_step)
+        pts, dev = _cell_piece(c, cell, samples, check_step, warp)
         v0, v1, w0, w1 = cell
         if dev > tolerance and max(v1 - v0, w1 - w0) / 2 >= MIN_CELL:
             if v1 - v0 >= w1 - w0:
@@ -709,6 +758,7 @@ def run_mujoco_trials(
     dt: float = DT,
     impratio: float = IMPRATIO,
     noslip_iterations: int = 0,
+    warp: np.ndarray | None = None,
 ) -> MujocoTrials:
     """Replay every (object, trial) of ``scenario`` with one design in MuJoCo.
 
@@ -716,6 +766,8 @@ def run_mujoco_trials(
         objects: the prepared objects the scenario was drawn for (meshes in their centre-of-mass frame).
         scenario: initial conditions, arrays [len(objects), T, ...] (``wgripper.sim.scenario.make_scenario``).
         control: control heights of both fingers [m], shape [2, 5, 5] (``DesignSpace().to_control(u)``).
+        warp: a warped design's warp [m], shape [2, WARP_SIZE] (``DesignSpace(warped=True).to_warp(u)``); None for
+            a relief design.
         preset: preset name or ``Preset``: grip_force, mu, torsion_length, shake_amplitude, lift_height,
             close_time, max_slide, grasp_margin and shake_radius are used.
         envs_per_model: trials side by side in one MjModel (one model per batch of trials).
@@ -749,7 +801,9 @@ def run_mujoco_trials(
                          f"time constant {SOLREF_TIMECONST:g} s is under 2 dt), got {dt!r}")
     trial = get_preset(preset).trial
     t_setup = time.perf_counter()
-    fingers = (finger_pieces(control[0], 0, field_tolerance), finger_pieces(control[1], 1, field_tolerance))
+    warp = _check_warp(warp)
+    fingers = tuple(finger_pieces(control[f], f, field_tolerance, warp=None if warp is None else warp[f])
+                    for f in range(2))
     if geometries is None:
         geometries = [object_geometry(o) for o in objects]
     elif len(geometries) != len(objects):

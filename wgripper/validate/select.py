@@ -131,7 +131,8 @@ def reference_select(
         stage = "mujoco:flat" if k == 0 else f"mujoco:{candidates[k - 1][0]}"
         cb = None if progress_fn is None else (lambda done, total, s=stage: progress_fn(s, done, total))
         mj.append(run_mujoco_trials(objs, scenario, space.to_control(u), preset, envs_per_model=envs_per_model,
-                                    geometries=geometries, progress_fn=cb))
+                                    geometries=geometries, progress_fn=cb,
+                                    warp=space.to_warp(u) if space.warped else None))
 
     wg = [trial_labels(ours.grasp[k], ours.shake[k]) for k in range(len(vectors))]
     ref = [trial_labels(r.grasp, r.shake) for r in mj]
