@@ -80,7 +80,7 @@ from wgripper.gripper.design import (
     PALM_SIZE,
 )
 
-from .finger_field import finger_warp, is_warped, lookup_finger_field, unwarp_point, warp_moves, warp_normal
+from .finger_field import lookup_finger_field, unwarp_point, warp_at, warp_normal
 from .object_sdf import BAND, sdf_covers, sdf_lookup, sdf_value
 
 PAD_HALF_WIDTH = wp.constant(FINGER_WIDTH * 0.5)
@@ -157,24 +157,20 @@ def finger_solid_depth(
     """
     v = p[1] - hand[1]
     w = p[2] - (hand[2] - PAD_DROP)
+    if wp.abs(w) >= PAD_HALF_HEIGHT:  # the warp keeps w
+        return float(0.0), wp.vec3(0.0), FACE_NONE
     sign = 1.0
     if finger == 1:
         sign = -1.0
     # a: the point's distance in front of the neutral inner face, toward the object.
     face_x = hand[0] - sign * (HALF_OPEN_GAP - slide)
     a = sign * (p[0] - face_x)
-    warped = is_warped(design_warp)
-    value = wp.vec3(0.0)
-    slope = wp.vec3(0.0)
+    value, slope, warped = warp_at(design_warp, design, finger, w)
     if warped:
-        if wp.abs(w) >= PAD_HALF_HEIGHT:
-            return float(0.0), wp.vec3(0.0), FACE_NONE
-        value, slope = finger_warp(design_warp, design, finger, w)
-        warped = warp_moves(value, slope)
         r = unwarp_point(value, wp.vec3(a, v, w))
         a = r[0]
         v = r[1]
-    if wp.abs(v) >= PAD_HALF_WIDTH or wp.abs(w) >= PAD_HALF_HEIGHT:
+    if wp.abs(v) >= PAD_HALF_WIDTH:
         return float(0.0), wp.vec3(0.0), FACE_NONE
     if a <= -PAD_THICKNESS or a >= FIELD_REACH:
         return float(0.0), wp.vec3(0.0), FACE_NONE

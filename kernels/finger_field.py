@@ -142,8 +142,8 @@ def launch_tabulate(design_control: wp.array4d, field_table: wp.array4d) -> None
 
 # The warp of the whole finger solid (``wgripper.gripper.design.deform``, the warped design space): per design and
 # finger WARP_SIZE values [m], read by ``finger_warp``. A batch of relief designs passes an empty array
-# (shape [0, 2, WARP_SIZE]) and every function below is then skipped by its caller (``is_warped``), so relief
-# fingers take exactly the arithmetic they took before the warp existed.
+# (shape [0, 2, WARP_SIZE]), and a zero warp moves nothing: ``warp_at`` says so, its callers then skip the warp,
+# and relief fingers take exactly the arithmetic they took before the warp existed.
 assert (WARP_SIDE, WARP_BEND) == (3, 2), "the Warp warp is written for 3 side and 2 bend controls"
 WARP_HEIGHT = wp.constant(FINGER_HEIGHT)
 WARP_BEND_SPAN = wp.constant(BEND_TOP + 0.5 * FINGER_HEIGHT)
@@ -161,12 +161,6 @@ def bernstein3_dt(t: float):
     """Derivative in t of the degree-3 Bernstein basis: 3 (B2_{i-1} - B2_i)."""
     s = 1.0 - t
     return wp.vec4(-3.0 * s * s, 3.0 * (s * s - 2.0 * t * s), 3.0 * (2.0 * t * s - t * t), 3.0 * t * t)
-
-
-@wp.func
-def is_warped(design_warp: wp.array3d[float]):
-    """Whether the batch's designs are warped (an empty warp array: relief fingers)."""
-    return design_warp.shape[0] > 0
 
 
 @wp.func
@@ -196,31 +190,39 @@ def finger_warp(design_warp: wp.array3d[float], design: int, finger: int, w: flo
 
 
 @wp.func
-def warp_moves(value: wp.vec3, slope: wp.vec3):
-    """Whether a warp moves anything here: a zero warp is skipped, so that it is the relief finger exactly."""
-    return wp.length_sq(value) + wp.length_sq(slope) > 0.0
+def warp_at(design_warp: wp.array3d[float], design: int, finger: int, w: float):
+    """(``finger_warp`` at w, whether it moves anything): a batch of relief designs (an empty array) and a zero warp
+    move nothing, and are skipped by the callers, so that they are the relief finger exactly."""
+    if design_warp.shape[0] == 0:
+        return wp.vec3(0.0), wp.vec3(0.0), False
+    value, slope = finger_warp(design_warp, design, finger, w)
+    return value, slope, wp.length_sq(value) + wp.length_sq(slope) > 0.0
+
+
+@wp.func
+def warp_stretch(value: wp.vec3):
+    """det J = 1 + (l + r) / W: how much the warp widens the pad at the height ``value`` (``finger_warp``) was taken."""
+    return 1.0 + (value[0] + value[1]) / FIELD_WIDTH
 
 
 @wp.func
 def warp_point(value: wp.vec3, q: wp.vec3):
     """The warp of finger-frame point q = (a, v, w) of the relief finger, given ``finger_warp`` at q's w."""
-    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
-    return wp.vec3(q[0] + value[2], q[1] * scale + 0.5 * (value[1] - value[0]), q[2])
+    return wp.vec3(q[0] + value[2], q[1] * warp_stretch(value) + 0.5 * (value[1] - value[0]), q[2])
 
 
 @wp.func
 def unwarp_point(value: wp.vec3, q: wp.vec3):
     """The relief finger's point that the warp takes to finger-frame point q (w is kept, so ``finger_warp`` at
     q's own w gives the warp)."""
-    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
-    return wp.vec3(q[0] - value[2], (q[1] - 0.5 * (value[1] - value[0])) / scale, q[2])
+    return wp.vec3(q[0] - value[2], (q[1] - 0.5 * (value[1] - value[0])) / warp_stretch(value), q[2])
 
 
 @wp.func
 def warp_normal(value: wp.vec3, slope: wp.vec3, v: float, n: wp.vec3):
     """J^-T n: the warped solid's (unnormalised) outward normal where the relief finger's is n at reference v;
     its length is the factor by which the warp shrinks distances along the normal."""
-    m_v = n[1] / (1.0 + (value[0] + value[1]) / FIELD_WIDTH)
+    m_v = n[1] / warp_stretch(value)
     m_w = n[2] - slope[2] * n[0] - (v * (slope[0] + slope[1]) / FIELD_WIDTH + 0.5 * (slope[1] - slope[0])) * m_v
     return wp.vec3(n[0], m_v, m_w)
 
@@ -228,6 +230,5 @@ def warp_normal(value: wp.vec3, slope: wp.vec3, v: float, n: wp.vec3):
 @wp.func
 def warp_tangent(value: wp.vec3, slope: wp.vec3, v: float, t: wp.vec3):
     """J t: the warp of a tangent t of the relief finger at reference v."""
-    scale = 1.0 + (value[0] + value[1]) / FIELD_WIDTH
     shear = v * (slope[0] + slope[1]) / FIELD_WIDTH + 0.5 * (slope[1] - slope[0])
-    return wp.vec3(t[0] + slope[2] * t[2], scale * t[1] + shear * t[2], t[2])
+    return wp.vec3(t[0] + slope[2] * t[2], warp_stretch(value) * t[1] + shear * t[2], t[2])

@@ -14,8 +14,7 @@ import warp as wp
 
 from wgripper.gripper.design import FINGER_HEIGHT, FINGER_THICKNESS, FINGER_WIDTH
 
-from .finger_field import (finger_warp, is_warped, lookup_finger_field, unwarp_point, warp_moves, warp_normal, warp_point,
-                           warp_tangent)
+from .finger_field import lookup_finger_field, unwarp_point, warp_at, warp_normal, warp_point, warp_stretch, warp_tangent
 
 FACE_INNER = 0
 FACE_TIP = 1
@@ -90,14 +89,11 @@ def place_finger_samples(
         area = area * (THICKNESS + hf[0]) / THICKNESS
         n = wp.vec3(0.0, side, 0.0)
     q = wp.vec3(a, v, w)
-    value = wp.vec3(0.0)
-    slope = wp.vec3(0.0)
-    if is_warped(design_warp):
-        value, slope = finger_warp(design_warp, design, finger, w)
-    if warp_moves(value, slope):
+    value, slope, warped = warp_at(design_warp, design, finger, w)
+    if warped:
         m = warp_normal(value, slope, v, n)
         scale = wp.length(m)
-        area = area * (1.0 + (value[0] + value[1]) / (2.0 * HALF_W)) * scale
+        area = area * warp_stretch(value) * scale
         n = m / scale
         q = warp_point(value, q)
     sample_out[design, finger, i] = q
@@ -141,12 +137,8 @@ def place_finger_edges(
     if kind == EDGE_NONE:
         return
     q = sample[design, finger, i]
-    warped = is_warped(design_warp)
-    value = wp.vec3(0.0)
-    slope = wp.vec3(0.0)
+    value, slope, warped = warp_at(design_warp, design, finger, q[2])
     if warped:
-        value, slope = finger_warp(design_warp, design, finger, q[2])
-        warped = warp_moves(value, slope)
         q = unwarp_point(value, q)
     hf = lookup_finger_field(field_table, design, finger, q[1], q[2])
     n_in = wp.normalize(wp.vec3(1.0, -hf[1], -hf[2]))

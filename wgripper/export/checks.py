@@ -7,7 +7,7 @@ import trimesh
 from manifold3d import Manifold
 
 from ..gripper.design import FINGER_HEIGHT, FINGER_WIDTH, H_MIN, field, undeform
-from .fingers import INNER_FACE_MM, MM, MountPreset, envelope, pad_field_mm, pad_surface_mm, to_manifold
+from .fingers import INNER_FACE_MM, MM, MountPreset, envelope, pad_surface_mm, to_manifold
 
 MIN_WALL_MM = 1.5
 H_MIN_MM = H_MIN * 1000
@@ -116,25 +116,19 @@ def closed_pose_overlap(left: trimesh.Trimesh, right: trimesh.Trimesh, control: 
 
     Returns the gap at first contact (closing travel the protrusions use) and the overlap volume.
     """
-    if warp is None:
-        _, _, XL = pad_field_mm(control, 0)
-        _, _, XR = pad_field_mm(control, 1)
-        # Same gripper-frame (y, z) grid: the right finger's grid is mirrored in y.
-        touch_gap = float(np.max((XL - INNER_FACE_MM) + (XR[::-1, :] - INNER_FACE_MM)))
-    else:
-        # Warped grids differ per finger: along each row of z, the right finger's reach at the left's gripper-frame
-        # y (the right finger's frame is turned 180 degrees about z, so its y is the gripper's -y).
-        YL, _, XL, _ = pad_surface_mm(control, 0, 0.5, warp)
-        YR, _, XR, _ = pad_surface_mm(control, 1, 0.5, warp)
-        touch_gap = -np.inf
-        for j in range(XL.shape[1]):
-            yl, yr = YL[:, j], -YR[::-1, j]
-            pl, pr = XL[:, j] - INNER_FACE_MM, XR[::-1, j] - INNER_FACE_MM
-            # The sum of two piecewise-linear reaches peaks at a node of one of them: try both fingers' nodes.
-            ys = np.concatenate([yl, yr])
-            ys = ys[(ys >= max(yl[0], yr[0])) & (ys <= min(yl[-1], yr[-1]))]
-            if len(ys):
-                touch_gap = max(touch_gap, float((np.interp(ys, yl, pl) + np.interp(ys, yr, pr)).max()))
+    # Along each row of z, the right finger's reach at the left's gripper-frame y (the right finger's frame is turned
+    # 180 degrees about z, so its y is the gripper's -y; a warped finger's grid is its own).
+    YL, _, XL, _ = pad_surface_mm(control, 0, 0.5, warp)
+    YR, _, XR, _ = pad_surface_mm(control, 1, 0.5, warp)
+    touch_gap = -np.inf
+    for j in range(XL.shape[1]):
+        yl, yr = YL[:, j], -YR[::-1, j]
+        pl, pr = XL[:, j] - INNER_FACE_MM, XR[::-1, j] - INNER_FACE_MM
+        # The sum of two piecewise-linear reaches peaks at a node of one of them: try both fingers' nodes.
+        ys = np.concatenate([yl, yr])
+        ys = ys[(ys >= max(yl[0], yr[0])) & (ys <= min(yl[-1], yr[-1]))]
+        if len(ys):
+            touch_gap = max(touch_gap, float((np.interp(ys, yl, pl) + np.interp(ys, yr, pr)).max()))
     gap = max(touch_gap, 0.0) + 0.05
     L = to_manifold(left).translate((-INNER_FACE_MM - gap / 2, 0.0, 0.0))
     R = to_manifold(right).rotate((0.0, 0.0, 180.0)).translate((INNER_FACE_MM + gap / 2, 0.0, 0.0))

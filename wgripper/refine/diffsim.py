@@ -84,7 +84,7 @@ class ShortHorizonSim:
         same design). Holding it fixed makes the truncated gradient checkable by finite differences.
         warp: a warped design's warp ([1, 2, WARP_SIZE] Warp array, metres; None: a relief design), taped like
         ``control``; warp_prefix: the warp to simulate up to the window start with (default: ``warp``). At
-        exactly zero warp the warp is skipped (``finger_field.warp_moves``), and so is its gradient.
+        exactly zero warp the warp is skipped (``finger_field.warp_at``), and so is its gradient.
         """
         from ..kernels import finger_field as ff
         from ..sim.trials import ContactSums, StepBuffers
