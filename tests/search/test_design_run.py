@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from wgripper.search.design_run import BUDGETS, DesignRunConfig, generation_seed, reevaluate, run_design, run_objects
+from wgripper.search.reports import curriculum_summary
 from wgripper.sim.trials import run_trials
 
 CFG = DesignRunConfig(dataset="boxes", dataset_count=5, seed=3, workers=1, search=BUDGETS["tiny"])
@@ -43,6 +44,23 @@ def test_resumed_run_continues_exactly(tmp_path):
     res = run_trials(np.array(best["design"]), train.objects, CFG.search.trials_per_object,
                      CFG.curriculum.target, CFG.protocol(), seed=generation_seed(CFG.seed, 10**6))
     assert best["score"] == pytest.approx(res.score.mean(), abs=1e-9)
+
+    # Below D the population is shaken at d, and the CMA mean challenges the incumbent at D.
+    D = CFG.curriculum.target
+    records = [json.loads(line) for line in (straight / "generations.jsonl").read_text().splitlines()]
+    below = [r for r in records if r["d"] < D - 1e-9]
+    assert below and all(r["incumbent_at"] == D for r in below)
+    for r in below:
+        with np.load(straight / "trials" / f"gen_{r['generation']:04d}.npz") as z:
+            index, shaken = z["design_index"], z["difficulty"]
+        last = index.max()
+        np.testing.assert_allclose(shaken[index >= last - 1], D)
+        np.testing.assert_allclose(shaken[index < last - 1], r["d"], atol=1e-6)
+        assert r["trials"] == len(index)
+    cur = curriculum_summary(straight)
+    assert cur["method"] == "cl" and cur["generations"] == len(records) and cur["p_patience"] == CFG.curriculum.p_patience
+    assert cur["at_D"] + cur["below_D"] == len(records) and cur["incumbent_at"] == {"d": 0, "D": len(records)}
+    assert cur["simulated_trials"] == summary["simulated_trials"] and cur["heldout"]["gain"] == summary["gain"]["score"]
 
     # The paired gain is the per-trial difference of the two designs on the same trials.
     g = summary["gain"]
@@ -110,10 +128,10 @@ def test_mirrored_design_run_end_to_end(tmp_path, capsys):
     # A GEN dataset takes the mirrored run's best design and logged trials as two-finger designs.
     from wgripper.learn.data import DatasetConfig, generate_dataset, load_columns
 
-    generate_dataset(DatasetConfig(families=("boxes",), designs=2, objects_per_family=5, workers=1, logs_per_run=4),
+    generate_dataset(DatasetConfig(families=("boxes",), designs=2, objects_per_family=5, workers=1, logs_per_run=8),
                      tmp_path / "d", runs=[tmp_path / "m"])
     data = load_columns(tmp_path / "d")
-    assert data["design"].shape[1] == 50 and (data["design_id"] == -1).sum() == 4
+    assert data["design"].shape[1] == 50 and (data["design_id"] == -1).sum() == 8
     logged = data["design"][data["design_id"] == -1]
     np.testing.assert_array_equal(logged[:, :25], logged[:, 25:])
 
@@ -175,3 +193,17 @@ def test_a_runs_shake_turn_limit_reaches_its_protocol_and_its_config_file(tmp_pa
     assert DesignRunConfig().protocol().trial.shake_turn_limit == 180.0
     with pytest.raises(ValueError, match="shake_turn_limit"):
         DesignRunConfig(shake_turn_limit=200.0)
+
+
+def test_a_run_recorded_before_the_curriculum_fields_reads_as_it_ran(tmp_path):
+    text = CFG.to_toml()
+    assert "p_patience = 5" in text and "judge_at_target = true" in text
+    old = "\n".join(line for line in text.splitlines() if not line.startswith(("p_patience", "judge_at_target")))
+    (tmp_path / "old.toml").write_text(old)
+    cur = DesignRunConfig.from_toml(tmp_path / "old.toml").curriculum
+    assert (cur.p_patience, cur.judge_at_target) == (0, False)
+    # a hand-written file (no recorded protocol version) gets today's defaults
+    hand = "\n".join(line for line in old.splitlines() if not line.startswith(("protocol_version", "contact_revision")))
+    (tmp_path / "hand.toml").write_text(hand)
+    cur = DesignRunConfig.from_toml(tmp_path / "hand.toml").curriculum
+    assert (cur.p_patience, cur.judge_at_target) == (5, True)

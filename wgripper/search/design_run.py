@@ -7,8 +7,10 @@ generation), tell CMA-ES the negated success, update the curriculum, append a li
 
 Noise: the incumbent is re-evaluated every generation and its challenger is CMA-ES's mean, compared on
 the very same trials. The best member of a population is deliberately not the challenger: the maximum
-of a dozen noisy scores is biased upward, and crowning it crowns luck. At the end the incumbent and
-the final mean meet once more on a validation batch of every training object at d = D.
+of a dozen noisy scores is biased upward, and crowning it crowns luck. While the curriculum holds d below
+D, the two meet on those objects and poses shaken at D, in a second batch: the population learns at d,
+the incumbent is the design for D. At the end the incumbent and the final mean meet once more on a
+validation batch of every training object at d = D.
 
 Run directory:
     config.toml          the exact configuration, with the protocol version and design space it ran under
@@ -52,7 +54,7 @@ from ..objects.parts import NORMALISED, check_part_options, held_out_kind, load_
 from ..sim.executor import BatchRequest, evaluate_with_progress, make_executor
 from ..stats import paired_gain, success_table
 from ..util import atomic_write_bytes, atomic_write_text, check_device, write_json
-from .curriculum import CurriculumConfig, CurriculumState, update
+from .curriculum import BEFORE_2026_12_24, CurriculumConfig, CurriculumState, update
 
 log = logging.getLogger(__name__)
 
@@ -294,6 +296,11 @@ class DesignRunConfig:
         must be one this code implements and agree with ``search.mirrored`` and ``search.warped``.
         """
         data = read_toml(path)
+        if "protocol_version" in data and isinstance(data.get("curriculum"), dict):
+            # A run's own record (it holds the protocol version) from before a curriculum field existed ran
+            # without it: resumed or replayed, it goes on as it began.
+            for key, before in BEFORE_2026_12_24.items():
+                data["curriculum"].setdefault(key, before)
         data.pop("protocol_version", None)
         data.pop("contact_revision", None)
         desc = data.pop("design_space", None)
@@ -573,6 +580,14 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
     res = executor.evaluate(BatchRequest(designs, objs, cfg.search.trials_per_object, d, gseed, space))
     scores = res.score.mean(axis=(1, 2))
     pop_scores, mean_score, inc_score = scores[:-2], float(scores[-2]), float(scores[-1])
+    # Below D the population is ranked at d, but the incumbent is the design for D: the mean challenges it on
+    # the same objects and poses shaken at D (until 2026-12-24 at d, so a curriculum crowned designs for a
+    # gentler shake than D's).
+    at_D = None
+    D = cfg.curriculum.target
+    if d < D - 1e-9 and cfg.curriculum.judge_at_target:
+        at_D = executor.evaluate(BatchRequest(designs[-2:], objs, cfg.search.trials_per_object, D, gseed, space))
+        mean_score, inc_score = (float(v) for v in at_D.score.mean(axis=(1, 2)))
     fitness = np.empty(len(pop))
     fitness[chosen] = pop_scores
     # Screened out: below every simulated member, in the model's order (CMA-ES uses only the ranks).
@@ -597,14 +612,22 @@ def _generation(cfg: DesignRunConfig, state: RunState, executor, train, space: D
     state.curriculum = update(prev, pop_success, cfg.curriculum)
     wall = time.perf_counter() - t0
     state.generation += 1
-    trial_log = trial_columns(designs, [train.objects[i].name for i in objs], res)
+    names = [train.objects[i].name for i in objs]
+    trial_log = trial_columns(designs, names, res)
+    trials = int(res.layout.world_count)
+    if at_D is not None:
+        extra = trial_columns(designs[-2:], names, at_D)
+        extra["design_index"] += len(designs)  # the batch's last design stays the incumbent
+        trial_log = {k: np.concatenate([v, extra[k]]) for k, v in trial_log.items()}
+        trials += int(at_D.layout.world_count)
     return {
         "generation": state.generation, "d": prev.d, "p": prev.p, "next_d": state.curriculum.d,
         "next_p": state.curriculum.p, "best": float(pop_scores.max()), "mean": pop_success,
         "cma_mean": mean_score, "incumbent": state.incumbent_score,
         "grasp_mean": float(res.grasp[:-2].mean()), "shake_mean": float(res.shake[:-2].mean()),
-        "sigma": float(es.sigma), "nonfinite": int(res.nonfinite.sum()),
-        "trials": int(res.layout.world_count), "trials_per_s": res.layout.world_count / wall, "wall_s": wall,
+        "incumbent_at": D if at_D is not None else d,
+        "sigma": float(es.sigma), "nonfinite": int(res.nonfinite.sum()) + (int(at_D.nonfinite.sum()) if at_D is not None else 0),
+        "trials": trials, "trials_per_s": trials / wall, "wall_s": wall,
         **({"screened_out": int(len(pop) - len(chosen))} if surrogate is not None else {}),
         **({"adapt": adapt} if adapt is not None else {}),
     }, trial_log

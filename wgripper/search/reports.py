@@ -6,6 +6,8 @@
   training trials, their difference (optimism) and rank correlation.
 - ``compare_designs``: two runs' designs on the same replayed held-out trials (their ``crosscheck.json``),
   in wgripper and MuJoCo: the paired difference of designed scores with a bootstrap over test objects.
+- ``curriculum_summary``: where a run's curriculum spent its generations (at and below D, d's quartiles,
+  the target's path) and at what shake its incumbent was crowned, for ``scripts/curriculum_report.py``.
 """
 
 from __future__ import annotations
@@ -115,3 +117,55 @@ def compare_designs(pairs: dict[int, tuple[dict, dict]]) -> dict:
         "all_seeds": {e: _paired(np.concatenate(pooled[e][0], 1), np.concatenate(pooled[e][1], 1)) for e in ENGINES},
         "interval": "95% bootstrap over test objects, trials (and, pooled, seeds) nested",
     }
+
+
+def curriculum_summary(run: Path) -> dict:
+    """Where a run's curriculum spent its generations and at what shake its incumbent was crowned
+    (``scripts/curriculum_report.py`` documents the fields)."""
+    from ..config import read_toml
+
+    run = Path(run)
+    for name in ("config.toml", "generations.jsonl"):
+        if not (run / name).is_file():
+            raise FileNotFoundError(f"{run}: no {name}; expected a design run directory")
+    cfg = read_toml(run / "config.toml")
+    D = float(cfg["curriculum"]["target"])
+    rows = [json.loads(line) for line in (run / "generations.jsonl").read_text().splitlines() if line.strip()]
+    if not rows:
+        raise ValueError(f"{run}/generations.jsonl: no generations")
+    d = np.array([r["d"] for r in rows])
+    p = np.array([r["p"] for r in rows])
+    at = d >= D - 1e-9
+    first = int(np.argmax(at)) if at.any() else None
+    judged = [r.get("incumbent_at", r["d"]) for r in rows]
+    out = {
+        "run": str(run), "method": "cl" if cfg["curriculum"]["enabled"] else "es", "D": D,
+        "p_patience": cfg["curriculum"].get("p_patience", 0), "generations": len(rows),
+        "first_at_D": None if first is None else rows[first]["generation"],
+        "at_D": int(at.sum()), "below_D": int((~at).sum()),
+        "below_D_after_first": 0 if first is None else int((~at[first:]).sum()),
+        "d_below": [round(float(q), 3) for q in np.quantile(d[~at], [0.25, 0.5, 0.75])] if (~at).any() else None,
+        "p_max": float(p.max()), "p_final": float(rows[-1]["next_p"]),
+        "p_lowered": int(sum(r["next_p"] < r["p"] - 1e-12 for r in rows)),
+        "incumbent_at": {"d": int(sum(j < D - 1e-9 for j in judged)), "D": int(sum(j >= D - 1e-9 for j in judged))},
+        "simulated_trials": int(sum(r["trials"] for r in rows)),
+    }
+    if (run / "best_design.json").is_file():
+        out["selected"] = json.loads((run / "best_design.json").read_text()).get("selected")
+    logs = sorted((run / "trials").glob("gen_*.npz"))
+    if len(logs) == len(rows):
+        inc = []
+        for path in logs:
+            with np.load(path, allow_pickle=False) as z:
+                index = z["design_index"]
+                inc.append(z["design"][index == index.max()][0])
+        changed = [not np.array_equal(a, b) for a, b in zip(inc, inc[1:])]
+        # generation g + 1 starts with a new incumbent iff generation g's challenge crowned the mean
+        out["incumbent_changes"] = int(sum(changed))
+        out["incumbent_changes_below_D"] = int(sum(c and not a for c, a in zip(changed, at[:-1])))
+    if (run / "summary.json").is_file():
+        s = json.loads((run / "summary.json").read_text())
+        m = s["method"]
+        out["heldout"] = {"neutral": s["neutral"]["score"], "design": s[m]["score"], "gain": s["gain"]["score"],
+                          "gain_ci": s["gain"]["score_ci"], "wall_s": s.get("wall_s")}
+    return out
