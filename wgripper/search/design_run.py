@@ -658,6 +658,13 @@ def trial_columns(designs: np.ndarray, object_names: list[str], res) -> dict:
     }
 
 
+def logged_incumbent(path: Path) -> np.ndarray:
+    """The incumbent a generation started with, from its trial log: the batch's last design (float32)."""
+    with np.load(path, allow_pickle=False) as z:
+        index = z["design_index"]
+        return z["design"][index == index.max()][0]
+
+
 def write_trial_log(path: Path, columns: dict) -> None:
     import io
 

@@ -122,25 +122,26 @@ def compare_designs(pairs: dict[int, tuple[dict, dict]]) -> dict:
 def curriculum_summary(run: Path) -> dict:
     """Where a run's curriculum spent its generations and at what shake its incumbent was crowned
     (``scripts/curriculum_report.py`` documents the fields)."""
-    from ..config import read_toml
+    from ..gripper.io import BEST_DESIGN
+    from .design_run import CONFIG, GENERATIONS, SUMMARY, DesignRunConfig, logged_incumbent
 
     run = Path(run)
-    for name in ("config.toml", "generations.jsonl"):
+    for name in (CONFIG, GENERATIONS):
         if not (run / name).is_file():
             raise FileNotFoundError(f"{run}: no {name}; expected a design run directory")
-    cfg = read_toml(run / "config.toml")
-    D = float(cfg["curriculum"]["target"])
-    rows = [json.loads(line) for line in (run / "generations.jsonl").read_text().splitlines() if line.strip()]
+    cur = DesignRunConfig.from_toml(run / CONFIG).curriculum  # a run's record from before a field reads as it ran
+    D = cur.target
+    rows = [json.loads(line) for line in (run / GENERATIONS).read_text().splitlines() if line.strip()]
     if not rows:
-        raise ValueError(f"{run}/generations.jsonl: no generations")
+        raise ValueError(f"{run / GENERATIONS}: no generations")
     d = np.array([r["d"] for r in rows])
     p = np.array([r["p"] for r in rows])
     at = d >= D - 1e-9
     first = int(np.argmax(at)) if at.any() else None
     judged = [r.get("incumbent_at", r["d"]) for r in rows]
     out = {
-        "run": str(run), "method": "cl" if cfg["curriculum"]["enabled"] else "es", "D": D,
-        "p_patience": cfg["curriculum"].get("p_patience", 0), "generations": len(rows),
+        "run": str(run), "method": "cl" if cur.enabled else "es", "D": D,
+        "p_patience": cur.p_patience, "generations": len(rows),
         "first_at_D": None if first is None else rows[first]["generation"],
         "at_D": int(at.sum()), "below_D": int((~at).sum()),
         "below_D_after_first": 0 if first is None else int((~at[first:]).sum()),
@@ -150,21 +151,17 @@ def curriculum_summary(run: Path) -> dict:
         "incumbent_at": {"d": int(sum(j < D - 1e-9 for j in judged)), "D": int(sum(j >= D - 1e-9 for j in judged))},
         "simulated_trials": int(sum(r["trials"] for r in rows)),
     }
-    if (run / "best_design.json").is_file():
-        out["selected"] = json.loads((run / "best_design.json").read_text()).get("selected")
+    if (run / BEST_DESIGN).is_file():
+        out["selected"] = json.loads((run / BEST_DESIGN).read_text()).get("selected")
     logs = sorted((run / "trials").glob("gen_*.npz"))
     if len(logs) == len(rows):
-        inc = []
-        for path in logs:
-            with np.load(path, allow_pickle=False) as z:
-                index = z["design_index"]
-                inc.append(z["design"][index == index.max()][0])
+        inc = [logged_incumbent(path) for path in logs]
         changed = [not np.array_equal(a, b) for a, b in zip(inc, inc[1:])]
         # generation g + 1 starts with a new incumbent iff generation g's challenge crowned the mean
         out["incumbent_changes"] = int(sum(changed))
         out["incumbent_changes_below_D"] = int(sum(c and not a for c, a in zip(changed, at[:-1])))
-    if (run / "summary.json").is_file():
-        s = json.loads((run / "summary.json").read_text())
+    if (run / SUMMARY).is_file():
+        s = json.loads((run / SUMMARY).read_text())
         m = s["method"]
         out["heldout"] = {"neutral": s["neutral"]["score"], "design": s[m]["score"], "gain": s["gain"]["score"],
                           "gain_ci": s["gain"]["score_ci"], "wall_s": s.get("wall_s")}

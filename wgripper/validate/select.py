@@ -41,15 +41,15 @@ def run_candidates(run: str | Path, space: DesignSpace, best: np.ndarray, every:
     gen``) gives its final design alone."""
     if not (isinstance(every, (int, np.integer)) and every >= 1):
         raise ValueError(f"every must be a positive integer, got {every!r}")
+    from ..search.design_run import logged_incumbent
+
     found = [("final", np.asarray(best, dtype=float))]
     logs = sorted(Path(run, "trials").glob("gen_*.npz"))
     for path in logs:
         generation = int(path.stem.split("_")[1])
         if generation % every and path != logs[-1]:
             continue
-        with np.load(path, allow_pickle=False) as z:
-            index = z["design_index"]
-            u = z["design"][index == index.max()][0].astype(float)
+        u = logged_incumbent(path).astype(float)
         if u.shape != (space.size,):
             raise ValueError(f"{path}: design of length {u.shape[-1]}, expected {space.size} for this run's space")
         found.append((f"generation {generation}", u))
