@@ -7,7 +7,10 @@ Each NAME=DIR,DIR,... names a model and the folders of its seeds (``wgripper gen
 ``report.json``; a seed may be trained on its own split of the data, e.g. ``wgripper gen resplit --seed S``).
 For every split (new_gripper, new_object) and label (grasp, shake): accuracy, balanced accuracy, ROC AUC and
 ECE as mean, min, max and per seed, the positive rate (the base rate's accuracy is max(rate, 1 - rate)),
-and the training wall time. With --markdown, also the table as Markdown.
+and the training wall time; where the reports have it (models trained since 2026-12-24), the ranking
+within scenarios (``paired_auc``: of the pairs of designs on one object, pose and shake whose labels
+differ, the share the model orders right; 0.5 is nothing known of which fingers help). With --markdown,
+also the table as Markdown.
 """
 
 from __future__ import annotations
@@ -39,6 +42,9 @@ def table(models: dict[str, list[Path]]) -> dict:
         for split in SPLITS:
             for label in ("grasp", "shake"):
                 cell = {m: spread([r["metrics"][split][label][m] for r in reports]) for m in METRICS}
+                if all("paired_auc" in r["metrics"][split][label] for r in reports):
+                    cell["paired_auc"] = spread([r["metrics"][split][label]["paired_auc"] for r in reports])
+                    cell["pairs"] = [r["metrics"][split][label]["pairs"] for r in reports]
                 cell["positive_rate"] = spread([r["metrics"][split][label]["positive_rate"] for r in reports])
                 cell["n"] = [r["metrics"][split][label]["n"] for r in reports]
                 row[f"{split}/{label}"] = cell
@@ -47,15 +53,19 @@ def table(models: dict[str, list[Path]]) -> dict:
 
 
 def markdown(t: dict) -> str:
-    lines = ["| split / label | model | accuracy | balanced accuracy | AUC | ECE | positive rate |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| split / label | model | accuracy | balanced accuracy | AUC | ECE | positive rate | paired AUC (pairs) |",
+             "|---|---|---|---|---|---|---|---|"]
     for split in SPLITS:
         for label in ("grasp", "shake"):
             for name, row in t.items():
                 c = row[f"{split}/{label}"]
                 f = [f"{c[m]['mean']:.3f} [{c[m]['min']:.3f}, {c[m]['max']:.3f}]" for m in METRICS]
                 rate = c["positive_rate"]
-                lines.append(f"| {split} / {label} | {name} | {' | '.join(f)} | {rate['min']:.2f}-{rate['max']:.2f} |")
+                pa = c.get("paired_auc")
+                pair = "" if pa is None else (f"{pa['mean']:.3f} [{pa['min']:.3f}, {pa['max']:.3f}] "
+                                              f"({min(c['pairs'])}-{max(c['pairs'])})")
+                lines.append(f"| {split} / {label} | {name} | {' | '.join(f)} | {rate['min']:.2f}-{rate['max']:.2f} "
+                             f"| {pair} |")
     return "\n".join(lines) + "\n"
 
 

@@ -153,7 +153,9 @@ def test_dataset_refuses_a_run_of_another_protocol_version(tmp_path):
 @pytest.mark.parametrize("kw, field", [({"epochs": 0}, "epochs"), ({"batch": 0}, "batch"), ({"hidden": -1}, "hidden"),
                                        ({"steps": 0}, "steps"), ({"threads": 0}, "threads"), ({"lr": 0.0}, "lr"),
                                        ({"lr_nodes": float("nan")}, "lr_nodes"), ({"val_fraction": 0.0}, "val_fraction"),
-                                       ({"model": "mlp"}, "model")])
+                                       ({"model": "mlp"}, "model"), ({"pair_weight": -1.0}, "pair_weight"),
+                                       ({"pair_weight": float("inf")}, "pair_weight"),
+                                       ({"pair_groups": 0}, "pair_groups")])
 def test_train_config_refuses_bad_values_naming_the_field(kw, field):
     with pytest.raises(ValueError, match=field):
         TrainConfig(**kw)
@@ -211,3 +213,61 @@ def test_resplit_keeps_every_row_and_label_and_records_the_rule(small_dataset, t
     assert meta["config"]["new_gripper_distance"] == 0.5
     held = set(meta["new_designs"])
     assert not any(d in held for d in new["design_id"][new["split"] == "train"])
+
+
+def test_scenario_keys_name_the_rows_that_share_an_object_pose_and_shake(small_dataset):
+    from wgripper.learn.train import scenario_groups, scenario_keys
+
+    out, _ = small_dataset
+    data = load_columns(out)
+    keys = scenario_keys(data)
+    assert (keys >= 0).all()  # every simulated row shares its scenario with the rest of its chunk
+    groups = scenario_groups(keys, np.arange(len(keys)))
+    assert sum(len(g) for g in groups) == len(keys) and all(len(g) == 2 for g in groups)  # 8 designs in 4 chunks
+    for g in groups:
+        assert len(set(data["design_id"][g])) == len(g) and len(set(data["object_id"][g])) == 1
+        assert len(set(data["difficulty"][g])) == 1
+        assert (data["object_points"][g] == data["object_points"][g[0]]).all()  # one pose
+    # Rows of a trial log (design_id -1) share no scenario.
+    logged = {**data, "design_id": np.full(len(keys), -1)}
+    assert (scenario_keys(logged) == -1).all() and scenario_groups(scenario_keys(logged), np.arange(len(keys))) == []
+
+
+def test_paired_auc_counts_only_pairs_within_a_scenario():
+    from wgripper.learn.train import paired_auc, ranking_pairs
+
+    keys = np.array([0, 0, 0, 1, 1, 2, -1, -1])
+    y = np.array([1, 0, 0, 1, 0, 1, 1, 0])
+    # Scenario 0: the positive above one negative, tied with the other; scenario 1 the wrong way round;
+    # scenario 2 has no pair; the rows without a scenario are left out whatever they predict.
+    p = np.array([0.6, 0.2, 0.6, 0.1, 0.9, 0.5, 0.0, 1.0])
+    share, pairs = paired_auc(keys, y, p)
+    assert pairs == 3 and share == pytest.approx((1 + 0.5 + 0) / 3)
+    assert paired_auc(keys, y, np.full(8, 0.3)) == (0.5, 3)  # a constant knows nothing
+    assert np.isnan(paired_auc(keys, np.ones(8), p)[0])
+    better, worse, label = ranking_pairs(np.array([[1, 0], [0, 0], [1, 1], [0, 1]]), [2, 2])
+    assert sorted(zip(better, worse, label)) == [(0, 1, 0), (2, 3, 0)]  # only grasp differs in both
+
+
+def test_ranking_loss_trains_and_is_refused_without_scenarios_that_differ(small_dataset, tmp_path, torch_device):
+    import shutil
+
+    out, _ = small_dataset
+    data = load_columns(out)
+    cfg = TrainConfig(epochs=2, hidden=16, steps=1, pair_weight=1.0, pair_groups=2)
+    same = tmp_path / "same"
+    shutil.copytree(out, same)
+    np.savez(same / "gen_dataset.npz", **{**data, "grasp": np.ones_like(data["grasp"]),
+                                          "shake": np.ones_like(data["shake"])})
+    with pytest.raises(ValueError, match="pair_weight > 0 needs"):
+        train(cfg, same, tmp_path / "m0", progress=False, device=torch_device)
+    # Designs 0-3 hold and 4-7 drop: every chunk (designs c and c + 4) differs on every object.
+    split = tmp_path / "split"
+    shutil.copytree(out, split)
+    np.savez(split / "gen_dataset.npz", **{**data, "grasp": data["design_id"] < 4, "shake": data["design_id"] < 4})
+    rep = train(cfg, split, tmp_path / "m", progress=False, device=torch_device)
+    assert all(h["pair_loss"] > 0 for h in rep["history"])
+    shake = rep["metrics"]["train"]["shake"]
+    assert shake["pairs"] > 0 and 0.0 <= shake["paired_auc"] <= 1.0
+    _, loaded = load_model(tmp_path / "m")
+    assert loaded.pair_weight == 1.0 and loaded.pair_groups == 2

@@ -45,6 +45,9 @@ def add_gen_parser(sub) -> None:
     t.add_argument("--epochs", type=int, default=12, help="passes over the training rows")
     t.add_argument("--hidden", type=int, default=64, help="width of every hidden layer and of the node states")
     t.add_argument("--seed", type=int, default=0, help="seed of the weights, validation split and batch order")
+    t.add_argument("--pair-weight", type=float, default=0.0,
+                   help="weight of the ranking loss within scenarios: which fingers do better on the same object, "
+                   "pose and shake (0: off)")
     t.add_argument("--resume", action="store_true", help="continue from OUT/train_state.pt")
     t.add_argument("--no-mirror", dest="mirror", action="store_false",
                    help="train without the x-mirror augmentation (default: with it)")
@@ -137,7 +140,7 @@ def cmd_train(args) -> int:
     from .train import TrainConfig, train
 
     cfg = TrainConfig(model=args.model, epochs=args.epochs, hidden=args.hidden, seed=args.seed, mirror=args.mirror,
-                      point_pool=args.point_pool)
+                      point_pool=args.point_pool, pair_weight=args.pair_weight)
     rep = train(cfg, args.data, args.out, resume=args.resume, device=args.device)
     _print_metrics(rep["metrics"])
     print(f"trained on {rep['train_rows']} trials in {rep['wall_s']:.0f} s; model in {args.out}")
@@ -180,4 +183,5 @@ def _print_metrics(m: dict) -> None:
         for label in ("grasp", "shake"):
             x = r[label]
             print(f"{split:12s} {label:5s} acc {x['accuracy']:.3f}  bal.acc {x['balanced_accuracy']:.3f}  "
-                  f"AUC {x['auc']:.3f}  ECE {x['ece']:.3f}  (pos. rate {x['positive_rate']:.2f}, n={x['n']})")
+                  f"AUC {x['auc']:.3f}  ECE {x['ece']:.3f}  (pos. rate {x['positive_rate']:.2f}, n={x['n']})"
+                  + (f"  pair AUC {x['paired_auc']:.3f} ({x['pairs']} pairs)" if x.get("pairs") else ""))

@@ -59,12 +59,24 @@ class TrainConfig:
     """Seed of the weights, the validation split and the batch order."""
     threads: int = 2
     """torch CPU threads."""
+    pair_weight: float = 0.0
+    """Weight of a ranking loss within scenarios (``scenario_keys``): besides each batch of rows, every step
+    takes ``pair_groups`` scenarios (all their training rows) and adds the logistic loss, on the difference
+    of their logits, of each pair of rows of one scenario whose labels differ. Within a scenario only the
+    fingers differ, so this loss teaches which fingers help on an object, where the rows' own loss mostly
+    teaches which objects are hard (docs/gen.md). 0 (the default, and every model trained before
+    2026-12-24): off."""
+    pair_groups: int = 4
+    """Scenarios in each step's ranking batch (with ``pair_weight`` > 0)."""
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
             raise ValueError(f"model must be one of {sorted(MODELS)}, got {self.model!r}")
-        for name in ("epochs", "batch", "hidden", "steps", "threads"):
+        for name in ("epochs", "batch", "hidden", "steps", "threads", "pair_groups"):
             check_positive_int(name, getattr(self, name))
+        if not (isinstance(self.pair_weight, (int, float)) and math.isfinite(self.pair_weight)
+                and self.pair_weight >= 0):
+            raise ValueError(f"pair_weight must be a finite number >= 0, got {self.pair_weight!r}")
         for name in ("lr", "lr_nodes"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -87,6 +99,8 @@ class Batches:
         self.y = torch.tensor(np.stack([data["grasp"], data["shake"]], 1), dtype=torch.float32)
         S2, M = self.fingers.shape[1], self.objects.shape[1]
         self.flags = torch.tensor(np.concatenate([finger_flags(S2 // 2), np.full(M, FLAG_OBJECT)]), dtype=torch.long)
+        self.scenario = scenario_keys(data)
+        """Each row's scenario id (numpy; -1: shared with no other row)."""
 
     def to(self, device: str | torch.device) -> Batches:
         """The tensors moved to ``device`` (in place; returns self)."""
@@ -98,6 +112,56 @@ class Batches:
         idx = torch.as_tensor(idx, device=self.y.device)
         pts = torch.cat([self.fingers[self.design_index[idx]], self.objects[idx]], 1)
         return pts, self.flags.expand(len(idx), -1), self.d[idx], self.y[idx]
+
+
+def scenario_keys(data: dict[str, np.ndarray]) -> np.ndarray:
+    """Each row's scenario, the (object, pose, shake speed) that several designs were simulated in, as an id
+    [N] int64; -1 for a row that shares its scenario with no other (a row of a design run's trial log, or
+    rows without ``object_id`` and ``design_id`` columns).
+
+    ``data.generate_dataset`` simulates each chunk of the pool's designs on an object in one pose (one seed
+    for the chunk and shake level) at one d, and which chunk meets an object at a d is fixed by the object and
+    the level (the rotation ``(object + chunk + level) % levels == 0``): so (object_id, difficulty) names
+    the scenario."""
+    n = len(data["grasp"])
+    if "object_id" not in data or "design_id" not in data:
+        return np.full(n, -1, dtype=np.int64)
+    obj = np.asarray(data["object_id"], dtype=np.int64)
+    d = np.round(np.asarray(data["difficulty"], dtype=np.float64) * 1000.0).astype(np.int64)
+    _, key = np.unique(np.stack([obj, d], 1), axis=0, return_inverse=True)
+    return np.where((np.asarray(data["design_id"]) >= 0) & (obj >= 0), key.ravel(), -1).astype(np.int64)
+
+
+def scenario_groups(keys: np.ndarray, rows: np.ndarray) -> list[np.ndarray]:
+    """The given rows grouped by scenario (``scenario_keys``), groups of one row and rows without a
+    scenario left out; each group's rows in ascending order."""
+    rows = np.asarray(rows)
+    k = keys[rows]
+    rows, k = rows[k >= 0], k[k >= 0]
+    order = np.lexsort((rows, k))
+    rows, k = rows[order], k[order]
+    groups = np.split(rows, np.flatnonzero(np.diff(k)) + 1) if len(rows) else []
+    return [g for g in groups if len(g) > 1]
+
+
+def ranking_pairs(y: np.ndarray, sizes: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(better, worse, label) row positions of every pair within consecutive groups of the given sizes whose
+    label (column of y [n, 2]) differs: better's label is 1, worse's 0."""
+    better, worse, label = [], [], []
+    start = 0
+    for size in sizes:
+        for j in range(y.shape[1]):
+            col = y[start:start + size, j] > 0.5
+            pos, neg = np.flatnonzero(col) + start, np.flatnonzero(~col) + start
+            if len(pos) and len(neg):
+                b, w = np.meshgrid(pos, neg, indexing="ij")
+                better.append(b.ravel())
+                worse.append(w.ravel())
+                label.append(np.full(b.size, j))
+        start += size
+    if not better:
+        return (np.zeros(0, dtype=np.int64),) * 3
+    return np.concatenate(better), np.concatenate(worse), np.concatenate(label)
 
 
 def mirror_x(points: torch.Tensor, flags: torch.Tensor, rows: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -144,8 +208,32 @@ def roc_auc(y: np.ndarray, p: np.ndarray) -> float:
     return float((ranks[y].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
 
 
-def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10) -> dict:
-    """Accuracy, balanced accuracy, ROC AUC and expected calibration error of one binary label."""
+def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray) -> tuple[float, int]:
+    """(share, pairs): over the pairs of rows of one scenario (``scenario_keys``) whose labels y differ, the
+    share that p orders right (ties count half), and how many such pairs there are; NaN with none.
+
+    Across scenarios a model can score by telling hard objects from easy ones; within one only the
+    fingers differ, so this is what it knows of which fingers help: 0.5 is nothing."""
+    from scipy.stats import rankdata
+
+    keep = keys >= 0
+    keys, y, p = keys[keep], y[keep].astype(bool), p[keep]
+    order = np.argsort(keys, kind="stable")
+    keys, y, p = keys[order], y[order], p[order]
+    bounds = np.flatnonzero(np.diff(keys)) + 1
+    right, pairs = 0.0, 0
+    for yy, pp in zip(np.split(y, bounds), np.split(p, bounds)):
+        n_pos = int(yy.sum())
+        n_neg = len(yy) - n_pos
+        if n_pos and n_neg:
+            right += float(rankdata(pp)[yy].sum()) - n_pos * (n_pos + 1) / 2
+            pairs += n_pos * n_neg
+    return (right / pairs if pairs else float("nan")), pairs
+
+
+def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10, keys: np.ndarray | None = None) -> dict:
+    """Accuracy, balanced accuracy, ROC AUC and expected calibration error of one binary label; with the
+    rows' scenario ``keys`` also the within-scenario ranking (``paired_auc``: ``paired_auc``, ``pairs``)."""
     y = y.astype(bool)
     pred = p >= 0.5
     tpr = pred[y].mean() if y.any() else float("nan")
@@ -153,8 +241,11 @@ def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10) -> dict:
     edges = np.linspace(0, 1, bins + 1)
     which = np.clip(np.digitize(p, edges) - 1, 0, bins - 1)
     ece = sum(abs(p[which == b].mean() - y[which == b].mean()) * (which == b).mean() for b in range(bins) if (which == b).any())
-    return {"accuracy": float((pred == y).mean()), "balanced_accuracy": float(np.nanmean([tpr, tnr])),
-            "auc": roc_auc(y, p), "ece": float(ece), "positive_rate": float(y.mean()), "n": int(len(y))}
+    out = {"accuracy": float((pred == y).mean()), "balanced_accuracy": float(np.nanmean([tpr, tnr])),
+           "auc": roc_auc(y, p), "ece": float(ece), "positive_rate": float(y.mean()), "n": int(len(y))}
+    if keys is not None:
+        out["paired_auc"], out["pairs"] = paired_auc(keys, y, p)
+    return out
 
 
 def evaluate(model, batches: Batches, splits: dict[str, np.ndarray]) -> dict:
@@ -164,7 +255,8 @@ def evaluate(model, batches: Batches, splits: dict[str, np.ndarray]) -> dict:
             continue
         p = predict(model, batches, idx)
         y = batches.y[idx].cpu().numpy()
-        out[name] = {"grasp": metrics(y[:, 0], p[:, 0]), "shake": metrics(y[:, 1], p[:, 1])}
+        keys = batches.scenario[idx]
+        out[name] = {"grasp": metrics(y[:, 0], p[:, 0], keys=keys), "shake": metrics(y[:, 1], p[:, 1], keys=keys)}
     return out
 
 
@@ -176,7 +268,8 @@ def base_rate_report(batches: Batches, splits: dict[str, np.ndarray]) -> dict:
         if len(idx) == 0:
             continue
         y = batches.y[idx].cpu().numpy()
-        out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j])) for j, k in enumerate(("grasp", "shake"))}
+        out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j]), keys=batches.scenario[idx])
+                     for j, k in enumerate(("grasp", "shake"))}
     return out
 
 
@@ -233,7 +326,7 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         st = torch.load(out / TRAIN_STATE, weights_only=True, map_location=device)
         provenance.require_current(provenance.version_of(st, str(out / TRAIN_STATE)), f"the training in {out}",
                                    "start a new training with another --out")
-        if st["config"] != asdict(cfg):
+        if {**asdict(TrainConfig()), **st["config"]} != asdict(cfg):  # a field added since: its default
             raise ValueError(f"{out}: the saved training used another config {st['config']}; not resuming")
         model.load_state_dict(st["model"])
         opt.load_state_dict(st["opt"])
@@ -242,29 +335,36 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
         history, best, best_state, start = st["history"], st["best"], st["best_state"], st["epoch"]
     t0 = time.perf_counter() - (history[-1]["wall_s"] if history else 0.0)
     train_idx = splits["train"]
+    pair_groups = ranking_groups(batches, train_idx, data_dir) if cfg.pair_weight > 0 else []
     end = cfg.epochs if stop_after is None else min(cfg.epochs, stop_after)
     bar = tqdm(range(start, end), desc=f"train {cfg.model}", disable=not progress, initial=start, total=cfg.epochs)
     for epoch in bar:
         model.train()
         order = rng.permutation(train_idx)
-        total = 0.0
+        total, pair_total, n_steps = 0.0, 0.0, 0
         for s in range(0, len(order), cfg.batch):
             pts, fl, d, y = batches.get(torch.as_tensor(order[s:s + cfg.batch]))
             if cfg.mirror:
                 pts, fl = mirror_x(pts, fl, torch.as_tensor(rng.random(len(y)) < 0.5, device=pts.device))
             loss = lossf(model(pts, fl, d), y)
+            total += float(loss.detach()) * len(y)
+            if pair_groups:
+                pair = ranking_loss(model, batches, pair_groups, cfg.pair_groups, cfg.mirror, rng)
+                pair_total += float(pair.detach())
+                loss = loss + cfg.pair_weight * pair
             opt.zero_grad()
             loss.backward()
             opt.step()
             sched.step()
-            total += float(loss.detach()) * len(y)
+            n_steps += 1
         val_idx = torch.as_tensor(splits["val"])
         with torch.no_grad():
             model.eval()
             pts, fl, d, y = batches.get(val_idx)
             val = float(lossf(model(pts, fl, d), y))
         history.append({"epoch": epoch + 1, "train_loss": total / len(order), "val_loss": val,
-                        "wall_s": time.perf_counter() - t0})
+                        "wall_s": time.perf_counter() - t0,
+                        **({"pair_loss": pair_total / n_steps} if pair_groups else {})})
         bar.set_postfix(train=f"{total / len(order):.3f}", val=f"{val:.3f}")
         if val < best:
             best = val
@@ -284,6 +384,36 @@ def train(cfg: TrainConfig, data_dir: str | Path, out: str | Path, progress: boo
     write_json(out / "report.json", report)
     _curves(out / "curves.png", history)
     return report
+
+
+def ranking_groups(batches: Batches, rows: np.ndarray, data_dir) -> list[np.ndarray]:
+    """The scenarios among ``rows`` (``scenario_groups``) whose rows' labels differ in grasp or shake: those
+    the ranking loss learns from. A dataset without them is refused."""
+    y = batches.y.cpu().numpy() > 0.5
+    groups = [g for g in scenario_groups(batches.scenario, rows) if (y[g].any(0) & ~y[g].all(0)).any()]
+    if not groups:
+        raise ValueError(f"pair_weight > 0 needs training rows of several designs in one scenario whose labels "
+                         f"differ; the GEN dataset {data_dir} has none (datasets of 'wgripper gen dataset' have "
+                         "them; rows from trial logs do not)")
+    return groups
+
+
+def ranking_loss(model, batches: Batches, groups: list[np.ndarray], count: int, mirror: bool,
+                 rng: np.random.Generator) -> torch.Tensor:
+    """``TrainConfig.pair_weight``'s loss on ``count`` random scenarios of ``groups``: the mean softplus of
+    minus the logit difference (better minus worse) over every pair of rows of one scenario whose label
+    differs (``ranking_pairs``). With ``mirror`` each scenario's rows are mirrored together, at random."""
+    chosen = [groups[i] for i in rng.choice(len(groups), min(count, len(groups)), replace=False)]
+    sizes = [len(g) for g in chosen]
+    pts, fl, d, y = batches.get(torch.as_tensor(np.concatenate(chosen)))
+    if mirror:
+        flip = np.repeat(rng.random(len(chosen)) < 0.5, sizes)
+        pts, fl = mirror_x(pts, fl, torch.as_tensor(flip, device=pts.device))
+    z = model(pts, fl, d)
+    better, worse, label = (torch.as_tensor(a, device=z.device) for a in ranking_pairs(y.cpu().numpy(), sizes))
+    if len(better) == 0:
+        return z.sum() * 0.0
+    return torch.nn.functional.softplus(z[worse, label] - z[better, label]).mean()
 
 
 def _save_state(path: Path, state: dict) -> None:
