@@ -216,17 +216,13 @@ def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray) -> tuple[float, i
     fingers differ, so this is what it knows of which fingers help: 0.5 is nothing."""
     from scipy.stats import rankdata
 
-    keep = keys >= 0
-    keys, y, p = keys[keep], y[keep].astype(bool), p[keep]
-    order = np.argsort(keys, kind="stable")
-    keys, y, p = keys[order], y[order], p[order]
-    bounds = np.flatnonzero(np.diff(keys)) + 1
+    y = y.astype(bool)
     right, pairs = 0.0, 0
-    for yy, pp in zip(np.split(y, bounds), np.split(p, bounds)):
-        n_pos = int(yy.sum())
-        n_neg = len(yy) - n_pos
+    for g in scenario_groups(keys, np.arange(len(keys))):
+        n_pos = int(y[g].sum())
+        n_neg = len(g) - n_pos
         if n_pos and n_neg:
-            right += float(rankdata(pp)[yy].sum()) - n_pos * (n_pos + 1) / 2
+            right += float(rankdata(p[g])[y[g]].sum()) - n_pos * (n_pos + 1) / 2
             pairs += n_pos * n_neg
     return (right / pairs if pairs else float("nan")), pairs
 

@@ -15,17 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from wgripper.learn.data import load_columns
-from wgripper.learn.train import Batches, load_model, predict, split_indices
+from wgripper.learn.train import Batches, load_model, predict, scenario_groups, split_indices
 
 
 def pair_scores(keys, objects, y, p):
     """Per object: (sum of pair scores, pairs) over the pairs of its scenarios whose labels differ."""
     score, count = {}, {}
-    order = np.argsort(keys, kind="stable")
-    keys, objects, y, p = keys[order], objects[order], y[order].astype(bool), p[order]
-    for g in np.split(np.arange(len(keys)), np.flatnonzero(np.diff(keys)) + 1):
-        if keys[g[0]] < 0:
-            continue
+    y = y.astype(bool)
+    for g in scenario_groups(keys, np.arange(len(keys))):
         pos, neg = g[y[g]], g[~y[g]]
         if len(pos) and len(neg):
             diff = p[pos][:, None] - p[neg][None, :]
