@@ -9,8 +9,9 @@ For every split (new_gripper, new_object) and label (grasp, shake): accuracy, ba
 ECE as mean, min, max and per seed, the positive rate (the base rate's accuracy is max(rate, 1 - rate)),
 and the training wall time; where the reports have it (models trained since 2026-12-24), the ranking
 within scenarios (``paired_auc``: of the pairs of designs on one object, pose and shake whose labels
-differ, the share the model orders right; 0.5 is nothing known of which fingers help). With --markdown,
-also the table as Markdown.
+differ, the share the model orders right; 0.5 is nothing known of which fingers help), and since session 28 the
+same over the pairs whose designs lie closer than ``train.NEAR_PAIR`` (about a CMA-ES population's spread:
+``paired_auc_near``). With --markdown, also the table as Markdown.
 """
 
 from __future__ import annotations
@@ -45,6 +46,9 @@ def table(models: dict[str, list[Path]]) -> dict:
                 if all("paired_auc" in r["metrics"][split][label] for r in reports):
                     cell["paired_auc"] = spread([r["metrics"][split][label]["paired_auc"] for r in reports])
                     cell["pairs"] = [r["metrics"][split][label]["pairs"] for r in reports]
+                if all(r["metrics"][split][label].get("pairs_near") for r in reports):
+                    cell["paired_auc_near"] = spread([r["metrics"][split][label]["paired_auc_near"] for r in reports])
+                    cell["pairs_near"] = [r["metrics"][split][label]["pairs_near"] for r in reports]
                 cell["positive_rate"] = spread([r["metrics"][split][label]["positive_rate"] for r in reports])
                 cell["n"] = [r["metrics"][split][label]["n"] for r in reports]
                 row[f"{split}/{label}"] = cell
@@ -53,8 +57,9 @@ def table(models: dict[str, list[Path]]) -> dict:
 
 
 def markdown(t: dict) -> str:
-    lines = ["| split / label | model | accuracy | balanced accuracy | AUC | ECE | positive rate | paired AUC (pairs) |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| split / label | model | accuracy | balanced accuracy | AUC | ECE | positive rate | paired AUC (pairs) "
+             "| near pairs (pairs) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for split in SPLITS:
         for label in ("grasp", "shake"):
             for name, row in t.items():
@@ -64,8 +69,11 @@ def markdown(t: dict) -> str:
                 pa = c.get("paired_auc")
                 pair = "" if pa is None else (f"{pa['mean']:.3f} [{pa['min']:.3f}, {pa['max']:.3f}] "
                                               f"({min(c['pairs'])}-{max(c['pairs'])})")
+                pn = c.get("paired_auc_near")
+                near = "" if pn is None else (f"{pn['mean']:.3f} [{pn['min']:.3f}, {pn['max']:.3f}] "
+                                              f"({min(c['pairs_near'])}-{max(c['pairs_near'])})")
                 lines.append(f"| {split} / {label} | {name} | {' | '.join(f)} | {rate['min']:.2f}-{rate['max']:.2f} "
-                             f"| {pair} |")
+                             f"| {pair} | {near} |")
     return "\n".join(lines) + "\n"
 
 

@@ -61,6 +61,17 @@ def run_version(run: str | Path) -> int:
     return UNRECORDED_VERSION
 
 
+def run_contact_revision(run: str | Path) -> str | None:
+    """The contact revision a design run recorded in its config.toml, None if it records none."""
+    from .config import read_toml
+
+    path = Path(run) / "config.toml"
+    if not path.is_file():
+        return None
+    value = read_toml(path).get("contact_revision")
+    return None if value is None else str(value)
+
+
 def require_current(version: int, what: str, todo: str) -> None:
     """Refuse an artefact of another protocol version, naming both versions and what to do instead."""
     if version != PROTOCOL_VERSION:

@@ -100,6 +100,48 @@ def test_dataset_gathers_logged_trials_of_a_run(tmp_path, device):
     designs = np.concatenate([lg["design"] for lg in logs])
     assert all((designs == u).all(axis=1).any() for u in data["design"][logged])
 
+    # Whole scenarios of the logs join as scenarios: every design a generation simulated on one object and
+    # pose, paired for the ranking loss, beside the pool's scenarios and apart from them.
+    from wgripper.learn.data import add_log_scenarios
+    from wgripper.learn.train import scenario_groups, scenario_keys
+
+    meta2 = add_log_scenarios(tmp_path / "d", tmp_path / "d2", [run], 3, seed=0)
+    both = load_columns(tmp_path / "d2")
+    from collections import Counter
+
+    # A log's scenarios: the population, mean and incumbent at the generation's d (a curriculum run also
+    # judges the mean and incumbent at D: scenarios of two).
+    sizes = set()
+    for lg in logs:
+        sizes |= set(Counter(zip(lg["object_name"], lg["trial"], lg["difficulty"])).values())
+    added = len(both["grasp"]) - meta["rows"]
+    assert meta2["logged_scenarios"]["scenarios"] == 3 and added == meta2["logged_scenarios"]["rows"]
+    keys = scenario_keys(both)
+    old_keys = scenario_keys(data)
+    assert np.array_equal(keys[: meta["rows"]], old_keys)  # the dataset's own scenarios keep their ids
+    new_groups = scenario_groups(keys, np.arange(meta["rows"], len(keys)))
+    assert len(new_groups) == 3 and sum(map(len, new_groups)) == added and {len(g) for g in new_groups} <= sizes
+    assert not set(keys[meta["rows"]:]) & set(old_keys[old_keys >= 0])
+    for g in new_groups:  # one cloud, one shake speed, the generation's designs
+        assert (both["object_points"][g] == both["object_points"][g[0]]).all()
+        assert len(set(both["difficulty"][g])) == 1
+    assert np.array_equal(both["split"][: meta["rows"]], data["split"])  # judged on the same rows as before
+    assert set(both["split"][meta["rows"]:]) <= {"train", "near_gripper"}
+    held = np.isin(data["split"], ["new_gripper", "new_both"])
+    trained = both["split"][meta["rows"]:] == "train"
+    if held.any() and trained.any():  # leak-free: no logged training design near a held-out one
+        gaps = np.linalg.norm(both["design"][meta["rows"]:][trained][:, None].astype(float)
+                              - data["design"][held][None].astype(float), axis=-1).min(1)
+        assert gaps.min() >= meta["split_rule"]["distance"] - 1e-5
+    other = tmp_path / "other"
+    import shutil
+
+    shutil.copytree(run, other)
+    cfg_text = (other / "config.toml").read_text()
+    (other / "config.toml").write_text(cfg_text.replace('contact_revision = "', 'contact_revision = "0.'))
+    with pytest.raises(ValueError, match="contact revision"):
+        add_log_scenarios(tmp_path / "d", tmp_path / "d3", [other], 3)
+
 
 def test_mirror_swaps_fingers_and_is_an_involution():
     import torch
@@ -249,6 +291,21 @@ def test_paired_auc_counts_only_pairs_within_a_scenario():
     assert sorted(zip(better, worse, label)) == [(0, 1, 0), (2, 3, 0)]  # only grasp differs in both
 
 
+def test_paired_auc_within_a_distance_keeps_only_near_pairs():
+    from wgripper.learn.train import paired_auc
+
+    keys = np.array([0, 0, 0, 1, 1])
+    y = np.array([1, 0, 0, 1, 0])
+    designs = np.array([[0.0, 0.0], [0.3, 0.0], [2.0, 0.0], [1.0, 1.0], [1.0, 1.5]])
+    # Scenario 0: the positive is ordered wrong against its near negative (0.3 away), right against the far
+    # one (2.0 away); scenario 1's pair (0.5 apart) is ordered right.
+    p = np.array([0.5, 0.7, 0.1, 0.9, 0.2])
+    assert paired_auc(keys, y, p) == (pytest.approx(2 / 3), 3)
+    assert paired_auc(keys, y, p, designs, within=1.0) == (0.5, 2)
+    assert paired_auc(keys, y, p, designs, within=0.4) == (0.0, 1)
+    assert np.isnan(paired_auc(keys, y, p, designs, within=0.1)[0])
+
+
 def test_ranking_loss_trains_and_is_refused_without_scenarios_that_differ(small_dataset, tmp_path, torch_device):
     import shutil
 
@@ -269,5 +326,6 @@ def test_ranking_loss_trains_and_is_refused_without_scenarios_that_differ(small_
     assert all(h["pair_loss"] > 0 for h in rep["history"])
     shake = rep["metrics"]["train"]["shake"]
     assert shake["pairs"] > 0 and 0.0 <= shake["paired_auc"] <= 1.0
+    assert 0 <= shake["pairs_near"] <= shake["pairs"]  # the near pairs are some of them
     _, loaded = load_model(tmp_path / "m")
     assert loaded.pair_weight == 1.0 and loaded.pair_groups == 2

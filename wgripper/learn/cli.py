@@ -38,6 +38,17 @@ def add_gen_parser(sub) -> None:
     _split_arguments(rs)
     rs.set_defaults(func=cmd_resplit)
 
+    al = gsub.add_parser("add-logs", formatter_class=fmt,
+                         help="a dataset's rows plus whole scenarios of design runs' trial logs (nothing simulated)")
+    al.add_argument("--data", required=True, help="dataset folder (from 'wgripper gen dataset')")
+    al.add_argument("--runs", nargs="+", required=True, help="design-run folders with trial logs (RUN/trials)")
+    al.add_argument("--scenarios", type=int, default=200,
+                    help="scenarios taken from each run: one generation's object, pose and shake, with every design "
+                         "it simulated there, for the ranking loss (--pair-weight) and the paired AUC")
+    al.add_argument("--seed", type=int, default=0, help="seed of which scenarios are taken")
+    al.add_argument("--out", required=True, help="new dataset folder")
+    al.set_defaults(func=cmd_add_logs)
+
     t = gsub.add_parser("train", help="train a GEN (or the DeepSets baseline)", formatter_class=fmt)
     t.add_argument("--data", required=True, help="dataset folder (from 'wgripper gen dataset')")
     t.add_argument("--out", required=True, help="model folder")
@@ -106,6 +117,16 @@ def cmd_resplit(args) -> int:
     meta = resplit_dataset(args.data, args.out, fraction=args.fraction, distance=args.new_gripper_distance,
                            region=args.new_gripper_region, seed=args.seed)
     print(json.dumps({"split_rule": meta["split_rule"], "label_rates": meta["label_rates"]}, indent=2))
+    print(f"wrote {meta['rows']} trials to {args.out}")
+    return 0
+
+
+def cmd_add_logs(args) -> int:
+    from .data import add_log_scenarios
+
+    meta = add_log_scenarios(args.data, args.out, args.runs, args.scenarios, seed=args.seed)
+    print(json.dumps({"logged_scenarios": meta["logged_scenarios"], "split_rule": meta["split_rule"],
+                      "label_rates": meta["label_rates"]}, indent=2))
     print(f"wrote {meta['rows']} trials to {args.out}")
     return 0
 
@@ -184,4 +205,5 @@ def _print_metrics(m: dict) -> None:
             x = r[label]
             print(f"{split:12s} {label:5s} acc {x['accuracy']:.3f}  bal.acc {x['balanced_accuracy']:.3f}  "
                   f"AUC {x['auc']:.3f}  ECE {x['ece']:.3f}  (pos. rate {x['positive_rate']:.2f}, n={x['n']})"
-                  + (f"  pair AUC {x['paired_auc']:.3f} ({x['pairs']} pairs)" if x.get("pairs") else ""))
+                  + (f"  pair AUC {x['paired_auc']:.3f} ({x['pairs']} pairs)" if x.get("pairs") else "")
+                  + (f", near {x['paired_auc_near']:.3f} ({x['pairs_near']})" if x.get("pairs_near") else ""))

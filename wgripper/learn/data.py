@@ -341,6 +341,19 @@ def resolve_objects(names, cache: dict | None = None) -> list:
     return out
 
 
+def read_trial_logs(run) -> list[dict]:
+    """A design run's trial logs (``RUN/trials/gen_*.npz``, docs/gen.md), one dict of columns per generation, read
+    without pickle."""
+    files = sorted((Path(run) / "trials").glob("gen_*.npz"))
+    if not files:
+        raise FileNotFoundError(f"run {run}: no trial logs under {Path(run) / 'trials'}")
+    logs = []
+    for f in files:
+        with np.load(f, allow_pickle=False) as z:
+            logs.append({k: z[k] for k in z.files})
+    return logs
+
+
 def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: float, exclude=()) -> dict:
     """Dataset rows from design runs' trial logs: ``per_run`` random rows of each run (pinch-frame clouds
     from each row's pose). Designs are hashed into 'train' or, for a ``new_fraction`` share, 'new_gripper'."""
@@ -353,13 +366,7 @@ def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: flo
 
     for r in runs:
         run_space = load_design(r)[1]  # the logs hold the run's own design vectors
-        files = sorted((Path(r) / "trials").glob("gen_*.npz"))
-        if not files:
-            raise FileNotFoundError(f"run {r}: no trial logs under {Path(r) / 'trials'}")
-        logs = []
-        for f in files:
-            with np.load(f, allow_pickle=False) as z:
-                logs.append({k: z[k] for k in z.files})
+        logs = read_trial_logs(r)
         log_cols = {k: np.concatenate([lg[k] for lg in logs]) for k in logs[0]}
         keep = np.nonzero(~np.isin(log_cols["object_name"], list(exclude)))[0]
         take = rng.choice(keep, min(per_run, len(keep)), replace=False)
@@ -377,6 +384,116 @@ def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: flo
             cols["shake"].append(bool(log_cols["shake"][i]))
             cols["split"].append("new_gripper" if h < new_fraction else "train")
     return cols
+
+
+def logged_scenario_rows(runs, count: int, points: int, seed: int, exclude=()) -> dict:
+    """Dataset rows of ``count`` whole scenarios from each design run's trial logs: a scenario is one
+    generation's object, pose and shake speed, and its rows are every design the generation simulated there (a
+    CMA-ES population, its mean and the incumbent), with one pinch-frame cloud. Each row's ``scenario_id``
+    (0, 1, ... over all runs) names its scenario, so that ``train.scenario_keys`` pairs its designs for the
+    ranking loss and ``paired_auc``: a population's candidates lie much closer together than a pool's designs
+    (docs/gen.md, "What the GEN resolves"). Objects named in ``exclude`` are left out."""
+    from ..gripper.io import load_design
+
+    rng = np.random.default_rng(seed + 11)
+    cols: dict[str, list] = {k: [] for k in ("design", "design_id", "object_id", "object_points", "difficulty",
+                                             "grasp", "shake", "split", "scenario_id")}
+    cache: dict = {}
+    exclude = set(exclude)
+    scenario = 0
+    for r in runs:
+        provenance.require_current(provenance.run_version(r), f"the design run {r}",
+                                   "a dataset mixes no versions: leave that run out")
+        run_space = load_design(r)[1]
+        if run_space.warped:
+            raise ValueError(f"design run {r} searched the warped design space; a GEN dataset holds designs of the "
+                             "relief space: leave that run out")
+        logs = read_trial_logs(r)
+        found = sorted({(g, str(n), int(t), float(d)) for g, lg in enumerate(logs)
+                        for n, t, d in zip(lg["object_name"], lg["trial"], lg["difficulty"]) if str(n) not in exclude})
+        if not found:
+            raise ValueError(f"run {r}: its trial logs hold no scenario of an object that may be used")
+        for k in sorted(rng.choice(len(found), min(count, len(found)), replace=False)):
+            g, name, t, d = found[k]
+            lg = logs[g]
+            rows = np.nonzero((lg["object_name"] == name) & (lg["trial"] == t) & (lg["difficulty"] == d))[0]
+            i = rows[0]
+            obj = resolve_objects([name], cache)[0]
+            cloud = posed_cloud(obj, lg["position"][i], lg["quat"][i], lg["grasp_z"][i], points, seed=scenario)
+            for i in rows:
+                cols["design"].append(run_space.expand(lg["design"][i]).astype(np.float32))
+                cols["design_id"].append(-1)
+                cols["object_id"].append(-1)
+                cols["object_points"].append(cloud)
+                cols["difficulty"].append(float(d))
+                cols["grasp"].append(bool(lg["grasp"][i]))
+                cols["shake"].append(bool(lg["shake"][i]))
+                cols["split"].append("train")  # training objects of the run; the dataset's split rule assigns designs
+                cols["scenario_id"].append(scenario)
+            scenario += 1
+    return cols
+
+
+def add_log_scenarios(data: str | Path, out: str | Path, runs, count: int, seed: int = 0) -> dict:
+    """A dataset's rows plus ``count`` whole scenarios of each run's trial logs (``logged_scenario_rows``), written
+    to ``out`` (nothing is simulated). The dataset's rows keep their splits; the logged rows are training rows of
+    training objects, as far from the held-out designs as the split rule keeps training designs. The runs must be of
+    this protocol version and contact revision."""
+    src = Path(data)
+    meta = read_meta(src)
+    cols = load_columns(src)
+    provenance.require_current(dataset_version(src), f"GEN dataset {src}", "add logs to a dataset of this version")
+    check_positive_int("count", count)
+    revision = meta.get("contact_revision")
+    for r in runs:
+        run_revision = provenance.run_contact_revision(r)
+        if run_revision != revision:
+            raise ValueError(f"design run {r} was simulated under contact revision {run_revision}, the dataset {src} "
+                             f"under {revision}: a dataset mixes no contact revisions")
+    if not runs:
+        raise ValueError("add_log_scenarios needs at least one design run with trial logs")
+    test_objects = [n for n, sp in zip(meta.get("objects", []), meta.get("object_split", [])) if sp == "test"]
+    logged = logged_scenario_rows(runs, count, int(np.asarray(cols["object_points"]).shape[1]), seed,
+                                  exclude=test_objects)
+    n = len(cols["grasp"])
+    base = np.asarray(cols["scenario_id"], dtype=np.int64) if "scenario_id" in cols else np.full(n, -1, dtype=np.int64)
+    offset = int(base.max()) + 1 if (base >= 0).any() else 0
+    unknown = set(cols) - set(logged)
+    if unknown:
+        raise ValueError(f"GEN dataset {src} has column(s) {sorted(unknown)} that logged rows cannot fill")
+    arrays = {}
+    for k, v in logged.items():
+        old = base if k == "scenario_id" else np.asarray(cols[k])
+        new = np.asarray(v) + offset if k == "scenario_id" else np.asarray(v)
+        arrays[k] = np.concatenate([old, new if k == "split" else new.astype(old.dtype)])
+    # The dataset's rows keep their splits, so a model trained on the new dataset is judged on the very rows
+    # a model of the old one was. A logged row trains, unless its design lies within the split's distance of a
+    # held-out design: then it is 'near_gripper' (neither trained on nor tested), and every new-gripper
+    # design stays that far from every training design.
+    rule = meta.get("split_rule")
+    arrays["split"] = arrays["split"].astype("<U16")  # room for 'near_gripper'
+    logged_rows = np.arange(n, len(arrays["grasp"]))
+    if rule and rule.get("distance", 0) > 0:
+        from scipy.spatial import cKDTree
+
+        held = np.isin(arrays["split"][:n], ["new_gripper", "new_both"])
+        if held.any():
+            gap, _ = cKDTree(np.asarray(cols["design"], dtype=np.float64)[held]).query(
+                arrays["design"][logged_rows].astype(np.float64))
+            arrays["split"][logged_rows[gap < rule["distance"]]] = "near_gripper"
+    out = Path(out)
+    write_columns(out / DATA_FILE, arrays)
+    new_meta = {**meta, "rows": int(len(arrays["grasp"])),
+                "logged_scenarios": {"from": str(src), "runs": [str(r) for r in runs], "per_run": int(count),
+                                     "seed": int(seed), "scenarios": int(len(set(logged["scenario_id"]))),
+                                     "rows": int(len(logged["grasp"])),
+                                     "near_gripper_rows": int((arrays["split"][logged_rows] == "near_gripper").sum()),
+                                     "split": "the dataset's rows keep theirs; a logged row trains unless its design "
+                                              "lies within the split rule's distance of a held-out design "
+                                              "(near_gripper)"},
+                "label_rates": _label_rates(arrays)}
+    write_json(out / META_FILE, new_meta)
+    return new_meta
 
 
 def write_columns(path: Path, arrays: dict) -> None:

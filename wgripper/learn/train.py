@@ -91,6 +91,8 @@ class Batches:
     def __init__(self, data: dict[str, np.ndarray], pad_shape=(8, 12)) -> None:
         self.pad = torch.tensor(pad_samples(*pad_shape))
         designs, inverse = np.unique(data["design"], axis=0, return_inverse=True)
+        self.designs = designs
+        """The distinct design vectors (numpy, as the dataset's design column); row i's is designs[design_index[i]]."""
         self.design_index = torch.tensor(inverse.ravel(), dtype=torch.long)
         with torch.no_grad():
             self.fingers = finger_cloud(torch.tensor(designs, dtype=torch.float32), DesignSpace(), self.pad)
@@ -101,6 +103,10 @@ class Batches:
         self.flags = torch.tensor(np.concatenate([finger_flags(S2 // 2), np.full(M, FLAG_OBJECT)]), dtype=torch.long)
         self.scenario = scenario_keys(data)
         """Each row's scenario id (numpy; -1: shared with no other row)."""
+
+    def row_designs(self, idx: np.ndarray) -> np.ndarray:
+        """The design vectors of rows idx (numpy)."""
+        return self.designs[self.design_index[torch.as_tensor(idx, dtype=torch.long)].cpu().numpy()]
 
     def to(self, device: str | torch.device) -> Batches:
         """The tensors moved to ``device`` (in place; returns self)."""
@@ -122,14 +128,20 @@ def scenario_keys(data: dict[str, np.ndarray]) -> np.ndarray:
     ``data.generate_dataset`` simulates each chunk of the pool's designs on an object in one pose (one seed
     for the chunk and shake level) at one d, and which chunk meets an object at a d is fixed by the object and
     the level (the rotation ``(object + chunk + level) % levels == 0``): so (object_id, difficulty) names
-    the scenario."""
+    the scenario. Rows added from trial logs as whole scenarios (``data.add_log_scenarios``) carry their own
+    ``scenario_id`` (>= 0), numbered after the pool's."""
     n = len(data["grasp"])
     if "object_id" not in data or "design_id" not in data:
         return np.full(n, -1, dtype=np.int64)
     obj = np.asarray(data["object_id"], dtype=np.int64)
     d = np.round(np.asarray(data["difficulty"], dtype=np.float64) * 1000.0).astype(np.int64)
     _, key = np.unique(np.stack([obj, d], 1), axis=0, return_inverse=True)
-    return np.where((np.asarray(data["design_id"]) >= 0) & (obj >= 0), key.ravel(), -1).astype(np.int64)
+    keys = np.where((np.asarray(data["design_id"]) >= 0) & (obj >= 0), key.ravel(), -1).astype(np.int64)
+    if "scenario_id" in data:
+        sid = np.asarray(data["scenario_id"], dtype=np.int64)
+        logged = sid >= 0
+        keys[logged] = int(key.max()) + 1 + sid[logged]
+    return keys
 
 
 def scenario_groups(keys: np.ndarray, rows: np.ndarray) -> list[np.ndarray]:
@@ -208,9 +220,11 @@ def roc_auc(y: np.ndarray, p: np.ndarray) -> float:
     return float((ranks[y].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
 
 
-def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray) -> tuple[float, int]:
+def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray, designs: np.ndarray | None = None,
+               within: float | None = None) -> tuple[float, int]:
     """(share, pairs): over the pairs of rows of one scenario (``scenario_keys``) whose labels y differ, the
-    share that p orders right (ties count half), and how many such pairs there are; NaN with none.
+    share that p orders right (ties count half), and how many such pairs there are; NaN with none. With the
+    rows' ``designs`` and a distance ``within``, only the pairs whose two designs lie closer than that (L2).
 
     Across scenarios a model can score by telling hard objects from easy ones; within one only the
     fingers differ, so this is what it knows of which fingers help: 0.5 is nothing."""
@@ -219,17 +233,34 @@ def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray) -> tuple[float, i
     y = y.astype(bool)
     right, pairs = 0.0, 0
     for g in scenario_groups(keys, np.arange(len(keys))):
-        n_pos = int(y[g].sum())
-        n_neg = len(g) - n_pos
-        if n_pos and n_neg:
-            right += float(rankdata(p[g])[y[g]].sum()) - n_pos * (n_pos + 1) / 2
-            pairs += n_pos * n_neg
+        if within is None:
+            n_pos = int(y[g].sum())
+            n_neg = len(g) - n_pos
+            if n_pos and n_neg:
+                right += float(rankdata(p[g])[y[g]].sum()) - n_pos * (n_pos + 1) / 2
+                pairs += n_pos * n_neg
+            continue
+        pos, neg = g[y[g]], g[~y[g]]
+        if len(pos) and len(neg):
+            near = np.linalg.norm(designs[pos][:, None, :] - designs[neg][None, :, :], axis=-1) < within
+            diff = (p[pos][:, None] - p[neg][None, :])[near]
+            right += float((diff > 0).sum() + 0.5 * (diff == 0).sum())
+            pairs += int(near.sum())
     return (right / pairs if pairs else float("nan")), pairs
 
 
-def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10, keys: np.ndarray | None = None) -> dict:
+NEAR_PAIR = 1.0
+"""Design distance (L2, normalised units, both fingers) below which ``metrics`` also reports a pair as near: about
+the spread of a CMA-ES population at the default budget (its candidates lie 0.57-0.91 apart, median 0.73, in session
+23's adversarial run), where a screen of es-gen has to tell them apart (docs/gen.md, "What the GEN resolves")."""
+
+
+def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10, keys: np.ndarray | None = None,
+            designs: np.ndarray | None = None) -> dict:
     """Accuracy, balanced accuracy, ROC AUC and expected calibration error of one binary label; with the
-    rows' scenario ``keys`` also the within-scenario ranking (``paired_auc``: ``paired_auc``, ``pairs``)."""
+    rows' scenario ``keys`` also the within-scenario ranking (``paired_auc``: ``paired_auc``, ``pairs``), and
+    with their ``designs`` too that ranking over the pairs closer than ``NEAR_PAIR`` (``paired_auc_near``,
+    ``pairs_near``)."""
     y = y.astype(bool)
     pred = p >= 0.5
     tpr = pred[y].mean() if y.any() else float("nan")
@@ -241,6 +272,8 @@ def metrics(y: np.ndarray, p: np.ndarray, bins: int = 10, keys: np.ndarray | Non
            "auc": roc_auc(y, p), "ece": float(ece), "positive_rate": float(y.mean()), "n": int(len(y))}
     if keys is not None:
         out["paired_auc"], out["pairs"] = paired_auc(keys, y, p)
+        if designs is not None:
+            out["paired_auc_near"], out["pairs_near"] = paired_auc(keys, y, p, designs, NEAR_PAIR)
     return out
 
 
@@ -251,8 +284,8 @@ def evaluate(model, batches: Batches, splits: dict[str, np.ndarray]) -> dict:
             continue
         p = predict(model, batches, idx)
         y = batches.y[idx].cpu().numpy()
-        keys = batches.scenario[idx]
-        out[name] = {"grasp": metrics(y[:, 0], p[:, 0], keys=keys), "shake": metrics(y[:, 1], p[:, 1], keys=keys)}
+        keys, designs = batches.scenario[idx], batches.row_designs(idx)
+        out[name] = {k: metrics(y[:, j], p[:, j], keys=keys, designs=designs) for j, k in enumerate(("grasp", "shake"))}
     return out
 
 
@@ -264,7 +297,8 @@ def base_rate_report(batches: Batches, splits: dict[str, np.ndarray]) -> dict:
         if len(idx) == 0:
             continue
         y = batches.y[idx].cpu().numpy()
-        out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j]), keys=batches.scenario[idx])
+        keys, designs = batches.scenario[idx], batches.row_designs(idx)
+        out[name] = {k: metrics(y[:, j], np.full(len(idx), rate[j]), keys=keys, designs=designs)
                      for j, k in enumerate(("grasp", "shake"))}
     return out
 
