@@ -386,6 +386,11 @@ def trial_log_rows(runs, per_run: int, points: int, seed: int, new_fraction: flo
     return cols
 
 
+LOGGED_COLUMNS = ("design", "design_id", "object_id", "object_points", "difficulty", "grasp", "shake", "split",
+                  "scenario_id")
+"""The columns of ``logged_scenario_rows``: a dataset's, plus each row's ``scenario_id``."""
+
+
 def logged_scenario_rows(runs, count: int, points: int, seed: int, exclude=()) -> dict:
     """Dataset rows of ``count`` whole scenarios from each design run's trial logs: a scenario is one
     generation's object, pose and shake speed, and its rows are every design the generation simulated there (a
@@ -396,8 +401,7 @@ def logged_scenario_rows(runs, count: int, points: int, seed: int, exclude=()) -
     from ..gripper.io import load_design
 
     rng = np.random.default_rng(seed + 11)
-    cols: dict[str, list] = {k: [] for k in ("design", "design_id", "object_id", "object_points", "difficulty",
-                                             "grasp", "shake", "split", "scenario_id")}
+    cols: dict[str, list] = {k: [] for k in LOGGED_COLUMNS}
     cache: dict = {}
     exclude = set(exclude)
     scenario = 0
@@ -439,33 +443,31 @@ def add_log_scenarios(data: str | Path, out: str | Path, runs, count: int, seed:
     to ``out`` (nothing is simulated). The dataset's rows keep their splits; the logged rows are training rows of
     training objects, as far from the held-out designs as the split rule keeps training designs. The runs must be of
     this protocol version and contact revision."""
+    if not runs:
+        raise ValueError("add_log_scenarios needs at least one design run with trial logs")
+    check_positive_int("count", count)
     src = Path(data)
     meta = read_meta(src)
     cols = load_columns(src)
     provenance.require_current(dataset_version(src), f"GEN dataset {src}", "add logs to a dataset of this version")
-    check_positive_int("count", count)
+    unknown = set(cols) - set(LOGGED_COLUMNS)
+    if unknown:
+        raise ValueError(f"GEN dataset {src} has column(s) {sorted(unknown)} that logged rows cannot fill")
     revision = meta.get("contact_revision")
     for r in runs:
         run_revision = provenance.run_contact_revision(r)
         if run_revision != revision:
             raise ValueError(f"design run {r} was simulated under contact revision {run_revision}, the dataset {src} "
                              f"under {revision}: a dataset mixes no contact revisions")
-    if not runs:
-        raise ValueError("add_log_scenarios needs at least one design run with trial logs")
     test_objects = [n for n, sp in zip(meta.get("objects", []), meta.get("object_split", [])) if sp == "test"]
     logged = logged_scenario_rows(runs, count, int(np.asarray(cols["object_points"]).shape[1]), seed,
                                   exclude=test_objects)
     n = len(cols["grasp"])
-    base = np.asarray(cols["scenario_id"], dtype=np.int64) if "scenario_id" in cols else np.full(n, -1, dtype=np.int64)
-    offset = int(base.max()) + 1 if (base >= 0).any() else 0
-    unknown = set(cols) - set(logged)
-    if unknown:
-        raise ValueError(f"GEN dataset {src} has column(s) {sorted(unknown)} that logged rows cannot fill")
-    arrays = {}
-    for k, v in logged.items():
-        old = base if k == "scenario_id" else np.asarray(cols[k])
-        new = np.asarray(v) + offset if k == "scenario_id" else np.asarray(v)
-        arrays[k] = np.concatenate([old, new if k == "split" else new.astype(old.dtype)])
+    old = {**cols, "scenario_id": np.asarray(cols.get("scenario_id", np.full(n, -1)), dtype=np.int64)}
+    offset = int(old["scenario_id"].max()) + 1  # after the dataset's own logged scenarios (-1: none)
+    logged["scenario_id"] = [offset + k for k in logged["scenario_id"]]
+    arrays = {k: np.concatenate([np.asarray(old[k]), np.asarray(v).astype(np.asarray(old[k]).dtype)])
+              for k, v in logged.items()}
     # The dataset's rows keep their splits, so a model trained on the new dataset is judged on the very rows
     # a model of the old one was. A logged row trains, unless its design lies within the split's distance of a
     # held-out design: then it is 'near_gripper' (neither trained on nor tested), and every new-gripper

@@ -228,24 +228,17 @@ def paired_auc(keys: np.ndarray, y: np.ndarray, p: np.ndarray, designs: np.ndarr
 
     Across scenarios a model can score by telling hard objects from easy ones; within one only the
     fingers differ, so this is what it knows of which fingers help: 0.5 is nothing."""
-    from scipy.stats import rankdata
-
     y = y.astype(bool)
     right, pairs = 0.0, 0
     for g in scenario_groups(keys, np.arange(len(keys))):
-        if within is None:
-            n_pos = int(y[g].sum())
-            n_neg = len(g) - n_pos
-            if n_pos and n_neg:
-                right += float(rankdata(p[g])[y[g]].sum()) - n_pos * (n_pos + 1) / 2
-                pairs += n_pos * n_neg
-            continue
         pos, neg = g[y[g]], g[~y[g]]
-        if len(pos) and len(neg):
-            near = np.linalg.norm(designs[pos][:, None, :] - designs[neg][None, :, :], axis=-1) < within
-            diff = (p[pos][:, None] - p[neg][None, :])[near]
-            right += float((diff > 0).sum() + 0.5 * (diff == 0).sum())
-            pairs += int(near.sum())
+        if not (len(pos) and len(neg)):
+            continue
+        diff = p[pos][:, None] - p[neg][None, :]
+        if within is not None:
+            diff = diff[np.linalg.norm(designs[pos][:, None, :] - designs[neg][None, :, :], axis=-1) < within]
+        right += float((diff > 0).sum() + 0.5 * (diff == 0).sum())
+        pairs += int(diff.size)
     return (right / pairs if pairs else float("nan")), pairs
 
 

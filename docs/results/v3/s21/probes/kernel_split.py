@@ -9,38 +9,16 @@ first variant is fc_count.py and its lookup counts are printed instead (kernel_v
 
 Each variant is a copy of kernels/finger_contact.py imported as its own module ("DIFF": its outputs differ, as a
 variant that skips the forces' loop must)."""
-import sys, time, json, importlib.util
+import sys, time, json
 import numpy as np, warp as wp
 sys.path.insert(0, str(__import__('pathlib').Path(__file__).parent))
-from report_setup import step_launches  # noqa: E402
+from report_setup import bench_batch, kernel_variants, step_launches  # noqa: E402
 from wgripper.util import quiet_warp
 quiet_warp()
-from wgripper.config import get_preset
-from wgripper.objects.datasets import load_dataset
-from wgripper.gripper.design import DesignSpace
-from wgripper.sim import trials as T
-from wgripper.sim.layout import WorldLayout
-from wgripper.sim.scenario import make_scenario
-from wgripper.kernels import finger_contact as fc0
 
-mods = []
 COUNT = "--count" in sys.argv
-for k, path in enumerate(a for a in sys.argv[1:] if a != "--count"):
-    spec = importlib.util.spec_from_file_location(f"wgripper.kernels.fcvar{k}", path)
-    m = importlib.util.module_from_spec(spec); sys.modules[spec.name] = m; spec.loader.exec_module(m)
-    mods.append(m)
-ds = "bench"
-p = get_preset("bench")
-objects = load_dataset(ds).objects
-space = DesignSpace()
-rng = np.random.default_rng(0)
-designs = np.stack([space.neutral] + [rng.uniform(0, 1, len(space.neutral)) for _ in range(1)])
-per = 64 // (len(objects) * len(designs))
-layout = WorldLayout(len(designs), len(objects), per)
-sc = make_scenario(objects, per, p.trial, 1.0, 0)
-d, o, t = layout.decode()
-sim = T.get_simulator(layout.world_count, p.sim)
-sim.load(d, o, t, objects, space.to_control(designs), sc, p.trial)
+mods = kernel_variants([a for a in sys.argv[1:] if a != "--count"])
+sim, p = bench_batch()
 orig = wp.launch
 out = {}
 for tt, launches in step_launches(sim, (0.4, 1.0, 1.9, 2.5)):

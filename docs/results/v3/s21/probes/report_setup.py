@@ -49,6 +49,45 @@ def heldout_probe_args(doc: str | None = None):
     return a, rep, objs, preset, trials, u, space, sc, mj
 
 
+def kernel_variants(paths):
+    """Each path, a copy of ``kernels/finger_contact.py`` (a variant), imported as its own module."""
+    import importlib.util
+
+    mods = []
+    for k, path in enumerate(paths):
+        spec = importlib.util.spec_from_file_location(f"wgripper.kernels.fcvar{k}", path)
+        m = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = m
+        spec.loader.exec_module(m)
+        mods.append(m)
+    return mods
+
+
+def bench_batch():
+    """The loaded (uncaptured) simulator of the bench batch the kernel probes time, and its preset: 64 worlds, the
+    bench objects with flat fingers and one random design (seeded), d = 1.0."""
+    import numpy as np
+
+    from wgripper.config import get_preset
+    from wgripper.gripper.design import DesignSpace
+    from wgripper.objects.datasets import load_dataset
+    from wgripper.sim import trials as T
+    from wgripper.sim.layout import WorldLayout
+
+    p = get_preset("bench")
+    objects = load_dataset("bench").objects
+    space = DesignSpace()
+    rng = np.random.default_rng(0)
+    designs = np.stack([space.neutral] + [rng.uniform(0, 1, len(space.neutral)) for _ in range(1)])
+    per = 64 // (len(objects) * len(designs))
+    layout = WorldLayout(len(designs), len(objects), per)
+    sc = make_scenario(objects, per, p.trial, 1.0, 0)
+    d, o, t = layout.decode()
+    sim = T.get_simulator(layout.world_count, p.sim)
+    sim.load(d, o, t, objects, space.to_control(designs), sc, p.trial)
+    return sim, p
+
+
 def step_launches(sim, times):
     """Simulate ``sim``'s loaded batch (uncaptured) and yield, at each of ``times`` [s], (time, the kernel launches
     of the step taken there as (kernel, args, kwargs)), for replaying them on their real inputs."""

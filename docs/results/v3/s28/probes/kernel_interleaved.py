@@ -6,36 +6,16 @@ prints min and median ms per launch, the min's ratio to the original, and whethe
     python docs/results/v3/s28/probes/flag_variants.py /tmp/fc
     python docs/results/v3/s28/probes/kernel_interleaved.py /tmp/fc/fc_copy.py /tmp/fc/fc_a.py
 """
-import sys, time, json, importlib.util, statistics
+import sys, time, json, statistics
 import numpy as np, warp as wp
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[2] / "s21" / "probes"))
-from report_setup import step_launches
+from report_setup import bench_batch, kernel_variants, step_launches
 from wgripper.util import quiet_warp
 quiet_warp()
-from wgripper.config import get_preset
-from wgripper.objects.datasets import load_dataset
-from wgripper.gripper.design import DesignSpace
-from wgripper.sim import trials as T
-from wgripper.sim.layout import WorldLayout
-from wgripper.sim.scenario import make_scenario
 
 ROUNDS = 30; REPS = 50
-mods = []
-for k, path in enumerate(sys.argv[1:]):
-    spec = importlib.util.spec_from_file_location(f"wgripper.kernels.fcvar{k}", path)
-    m = importlib.util.module_from_spec(spec); sys.modules[spec.name] = m; spec.loader.exec_module(m)
-    mods.append(m)
-p = get_preset("bench")
-objects = load_dataset("bench").objects
-space = DesignSpace()
-rng = np.random.default_rng(0)
-designs = np.stack([space.neutral] + [rng.uniform(0, 1, len(space.neutral)) for _ in range(1)])
-per = 64 // (len(objects) * len(designs))
-layout = WorldLayout(len(designs), len(objects), per)
-sc = make_scenario(objects, per, p.trial, 1.0, 0)
-d, o, t = layout.decode()
-sim = T.get_simulator(layout.world_count, p.sim)
-sim.load(d, o, t, objects, space.to_control(designs), sc, p.trial)
+mods = kernel_variants(sys.argv[1:])
+sim, p = bench_batch()
 orig = wp.launch
 out = {}
 for tt, launches in step_launches(sim, (1.0, 1.9, 2.5)):
