@@ -60,6 +60,10 @@ def test_train_writes_a_model_that_loads_weights_only(small_dataset, tmp_path, t
 def test_missing_dataset_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="gen dataset"):
         load_columns(tmp_path)
+    # A dataset folder that does not exist is named as missing, not taken for an old dataset of PROTOCOL v1.
+    with pytest.raises(FileNotFoundError, match="no such folder"):
+        train(TrainConfig(epochs=1), tmp_path / "nothing", tmp_path / "m", progress=False)
+    assert not (tmp_path / "m").exists()
 
 
 def test_resumed_training_continues_exactly(small_dataset, tmp_path, torch_device):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from wgripper.config import PROTOCOL_VERSION
+from wgripper.config import CONTACT_REVISION, PROTOCOL_VERSION
 from wgripper.gripper.design import DesignSpace
 from wgripper.learn.gen import GEN, DeepSets, combine
 from wgripper.learn.train import TrainConfig, build_model, save_model
@@ -79,11 +79,13 @@ def test_model_folders_and_the_shipped_ensemble(tmp_path, tiny_ensemble):
         member_dirs(tmp_path / "missing")
     with pytest.raises(FileNotFoundError, match="holds no model.pt"):
         member_dirs(tmp_path)
-    # The shipped ensemble: package data, made under this protocol version, predicting probabilities.
+    # The shipped ensemble: package data, trained on labels of this protocol version and this contact revision
+    # (a contact change that moves labels must ship a model retrained on them), predicting probabilities.
     members = member_dirs("")
     assert members[0].parent == SHIPPED_MODEL and len(members) >= 2
     for d in members:
-        assert json.loads((d / "model.json").read_text())["protocol_version"] == PROTOCOL_VERSION
+        made = json.loads((d / "model.json").read_text())
+        assert made["protocol_version"] == PROTOCOL_VERSION and made.get("contact_revision") == CONTACT_REVISION
     models, _ = load_ensemble("")
     clouds = np.random.default_rng(1).normal(0, 0.02, (2, 128, 3)).astype(np.float32)
     score, mean = Surrogate(models, clouds, 1.0, DesignSpace()).score(DesignSpace().neutral[None])

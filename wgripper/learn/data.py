@@ -541,8 +541,11 @@ def dataset_contact_revision(path: str | Path) -> str | None:
 
 
 def dataset_version(path: str | Path) -> int:
-    """The protocol version a dataset was simulated under (1 if its meta.json records none or is missing)."""
+    """The protocol version a dataset was simulated under (1 if its meta.json records none or is missing).
+    A path that is neither a folder nor a file is an error, not a v1 dataset."""
     path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"GEN dataset {path}: no such folder (make datasets with 'wgripper gen dataset')")
     file = path / META_FILE if path.is_dir() else path.parent / META_FILE
     if not file.is_file():
         return provenance.UNRECORDED_VERSION
